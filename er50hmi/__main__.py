@@ -1,0 +1,5 @@
+import sys
+
+from er50hmi.cli import main
+
+sys.exit(main())

@@ -1,0 +1,1 @@
+"""er50hmi.hmi package."""

@@ -1,0 +1,29 @@
+"""Kinematics of the ER50: robot file, DH forward kinematics, closed-form
+inverse kinematics, orientation conventions, frames, coupling, Jacobian.
+
+Pure functions over numbers: no Qt, no threads, no time, no drives.
+"""
+
+from er50hmi.kinematics.frames import BASE, Frame, invert, pose_in_base, pose_in_user
+from er50hmi.kinematics.orientation import (
+    euler_to_matrix,
+    matrix_to_euler,
+    matrix_to_pose,
+    pose_to_matrix,
+)
+from er50hmi.kinematics.robot import (
+    IKResult,
+    IKSolution,
+    RangeViolation,
+    Robot,
+    SingularityDistances,
+    load_robot,
+)
+from er50hmi.kinematics.robotfile import RobotFileError, RobotModel, load_robot_model
+
+__all__ = [
+    "BASE", "Frame", "IKResult", "IKSolution", "RangeViolation", "Robot", "RobotFileError",
+    "RobotModel", "SingularityDistances", "euler_to_matrix", "invert", "load_robot",
+    "load_robot_model", "matrix_to_euler", "matrix_to_pose", "pose_in_base", "pose_in_user",
+    "pose_to_matrix",
+]

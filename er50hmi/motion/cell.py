@@ -1,0 +1,470 @@
+"""The ``Cell`` API: start a motion worker on a bus and talk to it.
+
+Owns the client side of the three channels and hides the transport:
+
+- ``transport="process"`` (the HMI's default): the worker runs in its own
+  motion process (multiprocessing, spawn) that asks for SCHED_FIFO. Commands
+  go down a ``multiprocessing.Queue``, the status comes back through shared
+  memory (seqlock, no torn snapshot), replies and events on a second queue.
+  The client sends a heartbeat every 100 ms; the motion process stops all
+  motion when it stops for 0.5 s, and the client reports "controller lost"
+  when the motion process dies.
+- ``transport="thread"``: the same worker in this process, as a thread, for
+  headless runs on simulated time and for fast tests.
+
+Typical use::
+
+    with Cell(transport="thread", sim_time=True, mode=OperatingMode.AUTOMATIC) as cell:
+        cell.call(Power(on=True))
+        reply = cell.call(MoveL(pose=(...), speed_mm_s=50))
+"""
+
+from __future__ import annotations
+
+import contextlib
+import multiprocessing as mp
+import queue
+import sys
+import threading
+import time
+from collections import deque
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import asdict, dataclass, replace
+from typing import Any
+
+from er50hmi.motion import commands as c
+from er50hmi.motion.status import Event, Reply, ReplyKind, Severity, Status
+
+HEARTBEAT_PERIOD_S = 0.1
+LEASE_RENEW_S = 0.04
+LOST_AFTER_S = 1.0
+STATUS_CAPACITY = 16384
+
+
+@dataclass(frozen=True)
+class CellConfig:
+    """Everything the motion side needs to build the worker (picklable)."""
+
+    period_s: float = 0.002
+    sim_time: bool = False
+    robot_file: str | None = None
+    initial_joints_deg: tuple[float, ...] | None = None
+    mode: c.OperatingMode = c.OperatingMode.MANUAL
+    realtime: bool = True
+    bus: str = "sim"
+
+
+class ControllerLost(RuntimeError):
+    pass
+
+
+# ---- worker-side ports -------------------------------------------------------------
+class _ThreadPort:
+    def __init__(self) -> None:
+        self.commands: queue.Queue[c.Command] = queue.Queue()
+        self.outbox: queue.Queue[Reply | Event] = queue.Queue()
+        self.latest = Status()
+
+    def poll(self) -> list[c.Command]:
+        out = []
+        q = self.commands
+        while True:
+            try:
+                out.append(q.get_nowait())
+            except queue.Empty:
+                return out
+
+    def wait(self, timeout_s: float) -> list[c.Command]:
+        try:
+            first = self.commands.get(timeout=timeout_s)
+        except queue.Empty:
+            return []
+        return [first, *self.poll()]
+
+    def emit(self, item: Reply | Event) -> None:
+        self.outbox.put(item)
+
+    def publish(self, status: Status) -> None:
+        self.latest = status  # one reference swap: readers see old or new, never torn
+
+
+class _ProcessPort:
+    def __init__(self, commands: Any, outbox: Any, shm_name: str) -> None:
+        from er50hmi.motion.shm import SnapshotWriter
+
+        self.commands = commands
+        self.outbox = outbox
+        self.writer = SnapshotWriter(shm_name, STATUS_CAPACITY)
+
+    def poll(self) -> list[c.Command]:
+        out = []
+        while True:
+            try:
+                out.append(self.commands.get_nowait())
+            except queue.Empty:
+                return out
+
+    def wait(self, timeout_s: float) -> list[c.Command]:
+        try:
+            first = self.commands.get(timeout=timeout_s)
+        except queue.Empty:
+            return []
+        return [first, *self.poll()]
+
+    def emit(self, item: Reply | Event) -> None:
+        self.outbox.put(item)
+
+    def publish(self, status: Status) -> None:
+        self.writer.publish_obj(status)
+
+
+def _build_worker(cfg: CellConfig, port: Any, realtime: tuple[bool, str],
+                  heartbeat: bool) -> Any:
+    from er50hmi.fieldbus.simcell import SimulatedBus
+    from er50hmi.kinematics import load_robot
+    from er50hmi.motion.worker import MotionWorker, WorkerConfig
+
+    robot = load_robot(cfg.robot_file)
+    if cfg.bus != "sim":
+        raise ValueError(f"unknown bus {cfg.bus!r}: only 'sim' is available")
+    bus = SimulatedBus(robot, cfg.initial_joints_deg)
+    publish_every = 2 if cfg.sim_time is False else 5
+    if heartbeat:
+        publish_every = max(1, round(0.01 / cfg.period_s))
+    wcfg = WorkerConfig(period_s=cfg.period_s, sim_time=cfg.sim_time,
+                        publish_every=publish_every, heartbeat=heartbeat,
+                        realtime=realtime, mode=cfg.mode)
+    return MotionWorker(robot, bus, port, wcfg)
+
+
+def motion_process_main(cfg: CellConfig, commands: Any, outbox: Any, shm_name: str,
+                        ready: Any) -> None:
+    """Entry point of the motion process (spawned)."""
+    from er50hmi.motion import rt
+
+    realtime = (False, "real-time scheduling not requested")
+    if cfg.realtime:
+        realtime = rt.request_realtime(50)
+        rt.set_timer_slack(1)
+    # Python switches threads every 5 ms by default; the queue feeder thread
+    # must never hold the interpreter that long against the cycle.
+    sys.setswitchinterval(0.0002)
+    port = _ProcessPort(commands, outbox, shm_name)
+    try:
+        worker = _build_worker(cfg, port, realtime, heartbeat=True)
+        worker.start()
+        ready.set()
+        worker.join()
+    finally:
+        port.writer.close()
+        port.writer.unlink()
+        outbox.close()
+        outbox.join_thread()
+
+
+# ---- client ------------------------------------------------------------------------------
+class Cell:
+    """A robot cell: the motion worker on a bus, seen through the three channels."""
+
+    def __init__(self, *, transport: str = "process", period_s: float = 0.002,
+                 sim_time: bool = False, robot_file: str | None = None,
+                 initial_joints_deg: Sequence[float] | None = None,
+                 mode: c.OperatingMode = c.OperatingMode.MANUAL,
+                 realtime: bool = True, bus: str = "sim") -> None:
+        if transport not in ("thread", "process"):
+            raise ValueError(f"transport must be 'thread' or 'process', not {transport!r}")
+        if transport == "process" and sim_time:
+            raise ValueError("simulated time runs in-process: use transport='thread'")
+        self.transport = transport
+        self.config = CellConfig(period_s, sim_time, robot_file,
+                                 tuple(initial_joints_deg) if initial_joints_deg else None,
+                                 mode, realtime, bus)
+        self._replies: dict[int, list[Reply]] = {}
+        self._cond = threading.Condition()
+        self._events: deque[Event] = deque()
+        self._listeners: list[Callable[[Event | Reply], None]] = []
+        self._stop = threading.Event()
+        self._threads: list[threading.Thread] = []
+        self._lost = False
+        self._lost_reason = ""
+        self._last_status = Status()
+        self._last_seq_change = time.monotonic()
+        self._hold = threading.Event()
+        self.worker: Any = None
+        self._proc: Any = None
+        self._started = False
+
+    # ---- life cycle ----------------------------------------------------------------
+    def start(self) -> Cell:
+        if self._started:
+            return self
+        self._started = True
+        if self.transport == "thread":
+            self._port = _ThreadPort()
+            self.worker = _build_worker(self.config, self._port,
+                                        (False, "thread transport (no real-time scheduling)"),
+                                        heartbeat=False)
+            self.worker.start()
+            self._outbox: Any = self._port.outbox
+            self._commands: Any = self._port.commands
+        else:
+            ctx = mp.get_context("spawn")
+            self._commands = ctx.Queue()
+            self._outbox = ctx.Queue()
+            import uuid
+
+            self._shm_name = f"er50-{uuid.uuid4().hex[:12]}"
+            ready = ctx.Event()
+            self._proc = ctx.Process(target=motion_process_main, name="er50-motion",
+                                     args=(self.config, self._commands, self._outbox,
+                                           self._shm_name, ready), daemon=True)
+            self._proc.start()
+            if not ready.wait(30.0):
+                self._proc.kill()
+                self._proc.join(5)
+                raise ControllerLost("the motion process did not start within 30 s")
+            from er50hmi.motion.shm import SnapshotReader
+
+            self._reader = SnapshotReader(self._shm_name)
+            self._spawn(self._heartbeat_loop, "er50-heartbeat")
+        self._spawn(self._outbox_loop, "er50-events")
+        self._spawn(self._lease_loop, "er50-lease")
+        # Wait for the first status so callers see real joints.
+        deadline = time.monotonic() + 10.0
+        while self.status().seq == 0 and time.monotonic() < deadline and not self._lost:
+            time.sleep(0.005)
+        return self
+
+    def _spawn(self, fn: Callable[[], None], name: str) -> None:
+        t = threading.Thread(target=fn, name=name, daemon=True)
+        t.start()
+        self._threads.append(t)
+
+    def close(self, timeout_s: float = 10.0) -> None:
+        """Stop motion, disable the drives, end the worker (and its process)."""
+        if not self._started:
+            return
+        self._hold.clear()
+        if not self._lost:
+            with contextlib.suppress(Exception):
+                self.call(c.Shutdown(), timeout_s=timeout_s)
+        self._stop.set()
+        if self.transport == "thread":
+            self.worker.join(timeout_s)
+        else:
+            self._proc.join(timeout_s)
+            if self._proc.is_alive():
+                self._proc.kill()
+                self._proc.join(5)
+            with contextlib.suppress(Exception):
+                self._reader.close()
+        for t in self._threads:
+            t.join(timeout_s)
+        if self.transport == "process":
+            with contextlib.suppress(Exception):
+                self._commands.close()
+                self._commands.join_thread()
+        self._started = False
+
+    def __enter__(self) -> Cell:
+        return self.start()
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    # ---- background threads -------------------------------------------------------------
+    def _outbox_loop(self) -> None:
+        while not self._stop.is_set():
+            try:
+                item = self._outbox.get(timeout=0.1)
+            except queue.Empty:
+                self._check_alive()
+                continue
+            except (EOFError, OSError):
+                self._mark_lost("the motion process closed its channel")
+                return
+            self._dispatch(item)
+
+    def _dispatch(self, item: Reply | Event) -> None:
+        if isinstance(item, Reply):
+            with self._cond:
+                self._replies.setdefault(item.id, []).append(item)
+                self._cond.notify_all()
+        else:
+            with self._cond:
+                self._events.append(item)
+                if len(self._events) > 10000:
+                    self._events.popleft()
+        for fn in list(self._listeners):
+            with contextlib.suppress(Exception):
+                fn(item)
+
+    def _check_alive(self) -> None:
+        if self._lost:
+            return
+        if self.transport == "process":
+            if self._proc is not None and not self._proc.is_alive():
+                self._mark_lost(f"the motion process ended (exit code {self._proc.exitcode})")
+        elif self.worker is not None and not self.worker.is_alive() and not self._stop.is_set():
+            self._mark_lost(self.worker.crashed or "the motion worker thread ended")
+
+    def _mark_lost(self, reason: str) -> None:
+        if self._lost or self._stop.is_set():
+            return
+        self._lost = True
+        self._lost_reason = reason
+        ev = Event(self._last_status.t_s, Severity.ERROR, "controller_lost",
+                   f"controller lost: {reason}")
+        self._dispatch(ev)
+        with self._cond:
+            self._cond.notify_all()
+
+    def _heartbeat_loop(self) -> None:
+        while not self._stop.wait(HEARTBEAT_PERIOD_S):
+            if self._lost:
+                return
+            self._check_alive()
+            with contextlib.suppress(Exception):
+                self._commands.put(c.Heartbeat())
+
+    def _lease_loop(self) -> None:
+        while not self._stop.is_set():
+            if self._hold.wait(0.1) and not self._lost:
+                with contextlib.suppress(Exception):
+                    self._commands.put(c.HoldToRun())
+                time.sleep(LEASE_RENEW_S)
+
+    # ---- the API -----------------------------------------------------------------------------
+    @property
+    def lost(self) -> bool:
+        return self._lost
+
+    def send(self, cmd: c.Command) -> int:
+        """Queue a command; returns its id. Refused at once when the controller is lost."""
+        if self._lost:
+            self._dispatch(Reply(cmd.id, ReplyKind.REJECTED,
+                                 f"controller lost: {self._lost_reason}", cmd.type_name))
+            return cmd.id
+        self._commands.put(cmd)
+        return cmd.id
+
+    def replies(self, command_id: int) -> list[Reply]:
+        with self._cond:
+            return list(self._replies.get(command_id, []))
+
+    def wait(self, command_id: int, timeout_s: float = 10.0) -> Reply:
+        """The final reply (rejected, done or failed) for ``command_id``.
+
+        A timeout or a lost controller gives a FAILED reply, not an exception.
+        """
+        deadline = time.monotonic() + timeout_s
+        with self._cond:
+            while True:
+                for r in self._replies.get(command_id, []):
+                    if r.final:
+                        return r
+                if self._lost:
+                    return Reply(command_id, ReplyKind.FAILED,
+                                 f"controller lost: {self._lost_reason}")
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    return Reply(command_id, ReplyKind.FAILED,
+                                 f"no answer within {timeout_s:g} s")
+                self._cond.wait(min(left, 0.1))
+
+    def wait_accepted(self, command_id: int, timeout_s: float = 10.0) -> Reply:
+        """The first reply: accepted, or the final one if it never got accepted."""
+        deadline = time.monotonic() + timeout_s
+        with self._cond:
+            while True:
+                got = self._replies.get(command_id, [])
+                if got:
+                    return got[0]
+                if self._lost:
+                    return Reply(command_id, ReplyKind.FAILED,
+                                 f"controller lost: {self._lost_reason}")
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    return Reply(command_id, ReplyKind.FAILED,
+                                 f"no answer within {timeout_s:g} s")
+                self._cond.wait(min(left, 0.1))
+
+    def call(self, cmd: c.Command, timeout_s: float = 60.0) -> Reply:
+        return self.wait(self.send(cmd), timeout_s)
+
+    def status(self) -> Status:
+        """The latest snapshot (immutable). ``controller_lost`` is set when lost."""
+        if self.transport == "thread":
+            st = self._port.latest if self._started or self.worker else self._last_status
+        else:
+            st = self._last_status
+            if self._started and not self._lost:
+                with contextlib.suppress(Exception):
+                    got = self._reader.read_obj()
+                    if got is not None:
+                        st = got
+        if st.seq != self._last_status.seq:
+            self._last_seq_change = time.monotonic()
+        self._last_status = st
+        if self._lost:
+            st = replace(st, controller_lost=True, error=f"controller lost: {self._lost_reason}")
+        return st
+
+    def events(self) -> list[Event]:
+        """Drain the events received so far (alarm pane, log, CLI output)."""
+        with self._cond:
+            out = list(self._events)
+            self._events.clear()
+            return out
+
+    def add_listener(self, fn: Callable[[Event | Reply], None]) -> None:
+        """Called from the event thread for every reply and event (keep it short)."""
+        self._listeners.append(fn)
+
+    def remove_listener(self, fn: Callable[[Event | Reply], None]) -> None:
+        with contextlib.suppress(ValueError):
+            self._listeners.remove(fn)
+
+    def hold_to_run(self, active: bool) -> None:
+        """Press (True) or release (False) the enabling switch; renewed every 40 ms."""
+        if active:
+            if not self._lost:
+                self._commands.put(c.HoldToRun())
+            self._hold.set()
+        else:
+            self._hold.clear()
+
+    @contextlib.contextmanager
+    def held(self) -> Iterator[None]:
+        self.hold_to_run(True)
+        try:
+            yield
+        finally:
+            self.hold_to_run(False)
+
+    def wait_until(self, predicate: Callable[[Status], bool], timeout_s: float = 10.0,
+                   poll_s: float = 0.002) -> Status | None:
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            st = self.status()
+            if predicate(st):
+                return st
+            if self._lost:
+                return None
+            time.sleep(poll_s)
+        return None
+
+    def kill_motion_process(self) -> None:
+        """Tests: kill the motion process as a crash would."""
+        if self._proc is not None:
+            self._proc.kill()
+
+
+def status_as_dict(status: Status) -> dict[str, Any]:
+    """A JSON-friendly view of a status snapshot."""
+    d = asdict(status)
+    for k, v in list(d.items()):
+        if hasattr(v, "value"):
+            d[k] = v.value
+    d["axis_states"] = [a.value for a in status.axis_states]
+    return d

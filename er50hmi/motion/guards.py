@@ -1,0 +1,163 @@
+"""Guards: pure functions of a status snapshot saying whether a command may run.
+
+The worker enforces them before it accepts a command; the HMI calls the same
+functions to enable its buttons and to write the disabled tooltip. Each
+returns a :class:`Verdict` that is truthy when allowed and carries the reason
+when not.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from er50hmi.motion.commands import CartesianAxis, OperatingMode
+from er50hmi.motion.status import GroupState, Status
+
+
+@dataclass(frozen=True)
+class Verdict:
+    ok: bool
+    reason: str = ""
+
+    def __bool__(self) -> bool:
+        return self.ok
+
+
+OK = Verdict(True)
+
+
+def _no(reason: str) -> Verdict:
+    return Verdict(False, reason)
+
+
+def _common(s: Status) -> Verdict | None:
+    if s.controller_lost:
+        return _no("controller lost: the motion process is not running")
+    if s.estop_latched:
+        return _no("emergency stop is latched: reset first")
+    if s.group_state is GroupState.ERROR_STOP:
+        return _no(f"the robot is in error stop ({s.error or 'error'}): reset first")
+    return None
+
+
+def can_power(s: Status, on: bool) -> Verdict:
+    if s.controller_lost:
+        return _no("controller lost: the motion process is not running")
+    if on:
+        if s.estop_latched:
+            return _no("emergency stop is latched: reset first")
+        if s.group_state is GroupState.ERROR_STOP:
+            return _no(f"the robot is in error stop ({s.error or 'error'}): reset first")
+        return OK
+    if s.group_state in (GroupState.MOVING, GroupState.HOMING):
+        return _no("the robot is moving: stop it before switching the power off")
+    return OK
+
+
+def can_reset(s: Status) -> Verdict:
+    if s.controller_lost:
+        return _no("controller lost: the motion process is not running")
+    if (s.group_state is GroupState.ERROR_STOP or s.estop_latched
+            or any(s.drive_errors)):
+        return OK
+    return _no("nothing to reset: no error")
+
+
+def can_set_mode(s: Status, mode: OperatingMode) -> Verdict:
+    if s.controller_lost:
+        return _no("controller lost: the motion process is not running")
+    if s.mode is mode:
+        return _no(f"already in {mode.value}")
+    if s.moving or s.queued:
+        return _no("the operating mode can only change at standstill")
+    return OK
+
+
+def _ready_to_move(s: Status) -> Verdict | None:
+    bad = _common(s)
+    if bad:
+        return bad
+    if not s.powered:
+        return _no("the drives are not powered: switch the power on first")
+    if s.stop_held or s.group_state is GroupState.STOPPING:
+        return _no("a stop is active: release the stop first")
+    return None
+
+
+def can_jog(s: Status, axis: int) -> Verdict:
+    """Joint jog of axis 1..6."""
+    if not 1 <= axis <= 6:
+        return _no(f"no axis {axis}: axes are 1 to 6")
+    bad = _ready_to_move(s)
+    if bad:
+        return bad
+    if s.mode is not OperatingMode.MANUAL:
+        return _no("jog is only allowed in MANUAL mode")
+    if s.group_state is not GroupState.STANDBY:
+        return _no(f"jog needs the group at standstill (it is {s.group_state.value})")
+    return OK
+
+
+def can_jog_cartesian(s: Status, axis: CartesianAxis) -> Verdict:
+    bad = _ready_to_move(s)
+    if bad:
+        return bad
+    if s.mode is not OperatingMode.MANUAL:
+        return _no("jog is only allowed in MANUAL mode")
+    if s.group_state is not GroupState.STANDBY:
+        return _no(f"jog needs the group at standstill (it is {s.group_state.value})")
+    return OK
+
+
+def can_move(s: Status) -> Verdict:
+    """MoveJ / MoveL / MoveC / Dwell (queued behind running motion)."""
+    bad = _ready_to_move(s)
+    if bad:
+        return bad
+    if s.group_state not in (GroupState.STANDBY, GroupState.MOVING):
+        return _no(f"motion is not allowed in {s.group_state.value}")
+    if s.group_state is GroupState.MOVING and s.active_command.startswith("Jog"):
+        return _no("a jog is active: release it first")
+    return OK
+
+
+def can_home(s: Status) -> Verdict:
+    bad = _ready_to_move(s)
+    if bad:
+        return bad
+    if s.group_state is not GroupState.STANDBY:
+        return _no(f"homing needs the group at standstill (it is {s.group_state.value})")
+    return OK
+
+
+def can_stop(s: Status) -> Verdict:
+    if s.controller_lost:
+        return _no("controller lost: the motion process is not running")
+    if not s.powered:
+        return _no("the drives are not powered")
+    if s.group_state is GroupState.ERROR_STOP:
+        return _no("the robot is in error stop")
+    return OK
+
+
+def can_pause(s: Status) -> Verdict:
+    if s.controller_lost:
+        return _no("controller lost: the motion process is not running")
+    if s.paused:
+        return _no("already paused")
+    if s.group_state not in (GroupState.MOVING, GroupState.HOMING):
+        return _no("nothing is moving")
+    return OK
+
+
+def can_resume(s: Status) -> Verdict:
+    bad = _ready_to_move(s)
+    if bad:
+        return bad
+    if not s.paused:
+        return _no("nothing is paused")
+    return OK
+
+
+def can_estop(s: Status) -> Verdict:
+    return OK

@@ -1,0 +1,204 @@
+"""Planning: turns MoveJ / MoveL / MoveC into checked, time-scalable plans.
+
+Owns the limits of each motion on its path parameter u: the TCP speed,
+acceleration and jerk, the orientation speed, every joint's speed and
+acceleration along the path, and in MANUAL the reduced speed at the TCP and
+at the flange. Plans are generators that yield every few IK samples so the
+worker can spread planning over the slack of its cycles; they return a plan
+or a :class:`Rejection` naming where and why.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Generator, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from er50hmi.kinematics.robot import Robot
+from er50hmi.motion.path import CartesianPath, iter_check_path
+from er50hmi.motion.speeds import MANUAL_PLAN_SHARE
+
+# Shares of each joint's limits a planned path may use: the rest is kept
+# for the curvature terms that finite-difference estimates can miss.
+JOINT_SPEED_SHARE = 0.97
+JOINT_ACCEL_SHARE = 0.5
+JOINT_JERK_SHARE = 0.5
+MOVEJ_SAMPLES = 64
+
+
+@dataclass(frozen=True)
+class Rejection:
+    reason: str
+
+
+@dataclass(frozen=True)
+class ULimits:
+    """Limits on the path parameter u (1/s, 1/s^2, 1/s^3)."""
+
+    v: float
+    a: float
+    j: float
+    limited_by: str = ""
+
+
+@dataclass(frozen=True)
+class PlanContext:
+    robot: Robot
+    tool: np.ndarray | None
+    manual: bool
+
+    @property
+    def manual_cap_mm_s(self) -> float:
+        return self.robot.model.manual_tcp_speed_max_mm_s * MANUAL_PLAN_SHARE
+
+
+@dataclass(frozen=True)
+class JointPlan:
+    q0: tuple[float, ...]
+    q1: tuple[float, ...]
+    limits: ULimits
+
+
+@dataclass(frozen=True)
+class CartesianPlan:
+    path: CartesianPath
+    q0: tuple[float, ...]
+    q1: tuple[float, ...]
+    limits: ULimits
+    speed_mm_s: float
+
+
+def _flange_and_tcp_rate(ctx: PlanContext, qs: Sequence[Sequence[float]], du: float) -> float:
+    """Max over samples of |dp/du| (mm per unit u) at the TCP and at the flange."""
+    robot, tool = ctx.robot, ctx.tool
+    worst = 0.0
+    prev_f = prev_t = None
+    for q in qs:
+        mf = robot.forward_rows(q)
+        pf = (mf[0][3], mf[1][3], mf[2][3])
+        if tool is not None:
+            mt = robot.forward_rows(q, tool)
+            pt = (mt[0][3], mt[1][3], mt[2][3])
+        else:
+            pt = pf
+        if prev_f is not None and prev_t is not None:
+            worst = max(worst, math.dist(pf, prev_f) / du, math.dist(pt, prev_t) / du)
+        prev_f, prev_t = pf, pt
+    return worst
+
+
+def _joint_limits(ctx: PlanContext, qs: Sequence[Sequence[float]], du: float,
+                  v_u: float, a_u: float, j_u: float, why: str) -> ULimits:
+    """Lower the u limits so no joint exceeds its speed / acceleration / jerk."""
+    m = ctx.robot.model
+    n = len(qs)
+    arr = np.asarray(qs, dtype=float)
+    d1 = np.abs(np.diff(arr, axis=0)) / du                       # |dq/du|, deg
+    d2 = (np.abs(np.diff(arr, n=2, axis=0)) / (du * du)) if n > 2 else np.zeros((1, 6))
+    q1max = d1.max(axis=0)
+    q2max = d2.max(axis=0)
+    for i in range(6):
+        vmax = m.max_speed_deg_s[i] * JOINT_SPEED_SHARE
+        amax = m.max_accel_deg_s2[i]
+        jmax = m.max_jerk_deg_s3[i] * JOINT_JERK_SHARE
+        if q1max[i] > 1e-12:
+            if vmax / q1max[i] < v_u:
+                v_u, why = vmax / q1max[i], f"J{i + 1} speed limit"
+            a_u = min(a_u, JOINT_ACCEL_SHARE * amax / q1max[i])
+            j_u = min(j_u, jmax / q1max[i])
+        if q2max[i] > 1e-12:
+            # q'' u'^2 must stay within the other half of the acceleration.
+            v_curv = math.sqrt((1.0 - JOINT_ACCEL_SHARE) * amax / q2max[i])
+            if v_curv < v_u:
+                v_u, why = v_curv, f"J{i + 1} acceleration along the path"
+    return ULimits(v_u, a_u, j_u, why)
+
+
+def plan_movej(ctx: PlanContext, q0: Sequence[float], q1: Sequence[float],
+               speed_percent: float) -> Generator[None, None, JointPlan | Rejection]:
+    """A synchronised joint-space line q0 -> q1: all axes start and end together."""
+    robot = ctx.robot
+    q0t = tuple(float(v) for v in q0)
+    q1t = tuple(float(v) for v in q1)
+    viol = robot.violations(q1t)
+    if viol:
+        return Rejection(f"MoveJ target out of range: {viol[0].describe()}")
+    if not 0.0 < speed_percent <= 100.0:
+        return Rejection(f"MoveJ speed {speed_percent:g} % is outside 0 < speed <= 100")
+    yield
+    frac = speed_percent / 100.0
+    m = robot.model
+    dq = [abs(b - a) for a, b in zip(q0t, q1t, strict=True)]
+    if max(dq) < 1e-9:
+        return JointPlan(q0t, q1t, ULimits(1e3, 1e4, 1e5, "no motion"))
+    v_u = a_u = j_u = math.inf
+    why = ""
+    for i in range(6):
+        if dq[i] > 1e-12:
+            vi = m.max_speed_deg_s[i] * frac / dq[i]
+            if vi < v_u:
+                v_u, why = vi, f"J{i + 1} speed ({speed_percent:g} %)"
+            a_u = min(a_u, m.max_accel_deg_s2[i] / dq[i])
+            j_u = min(j_u, m.max_jerk_deg_s3[i] / dq[i])
+    if ctx.manual:
+        n = MOVEJ_SAMPLES
+        qs = [tuple(a + (b - a) * k / n for a, b in zip(q0t, q1t, strict=True))
+              for k in range(n + 1)]
+        rate = _flange_and_tcp_rate(ctx, qs, 1.0 / n)
+        yield
+        if rate > 1e-9 and ctx.manual_cap_mm_s / rate < v_u:
+            v_u, why = ctx.manual_cap_mm_s / rate, "MANUAL reduced speed (250 mm/s)"
+    return JointPlan(q0t, q1t, ULimits(v_u, a_u, j_u, why))
+
+
+def plan_cartesian(ctx: PlanContext, path: CartesianPath, q0: Sequence[float],
+                   speed_mm_s: float, orient_speed_deg_s: float | None
+                   ) -> Generator[None, None, CartesianPlan | Rejection]:
+    """Check the path with IK along it, then derive the u limits."""
+    robot = ctx.robot
+    cart = robot.model.cartesian
+    if speed_mm_s <= 0.0 or speed_mm_s > cart.max_tcp_speed_mm_s:
+        return Rejection(f"{path.kind} speed {speed_mm_s:g} mm/s is outside "
+                         f"0 < speed <= {cart.max_tcp_speed_mm_s:g} mm/s")
+    w = orient_speed_deg_s if orient_speed_deg_s is not None else cart.max_orient_speed_deg_s
+    if w <= 0.0 or w > cart.max_orient_speed_deg_s:
+        return Rejection(f"orientation speed {w:g} deg/s is outside "
+                         f"0 < speed <= {cart.max_orient_speed_deg_s:g} deg/s")
+    check = yield from iter_check_path(robot, path, q0, ctx.tool)
+    if not check.ok:
+        return Rejection(check.reason)
+    assert check.q_end_deg is not None
+    length, angle = path.length_mm, path.angle_deg
+    v_u = a_u = j_u = math.inf
+    why = ""
+    if length > 1e-9:
+        v_u, why = speed_mm_s / length, f"programmed speed {speed_mm_s:g} mm/s"
+        a_u = cart.max_tcp_accel_mm_s2 / length
+        j_u = cart.max_tcp_jerk_mm_s3 / length
+    if angle > 1e-9:
+        if w / angle < v_u:
+            v_u, why = w / angle, f"orientation speed {w:g} deg/s"
+        a_u = min(a_u, cart.max_orient_accel_deg_s2 / angle)
+        j_u = min(j_u, cart.max_orient_jerk_deg_s3 / angle)
+    qs = check.samples_q
+    du = 1.0 / (len(qs) - 1)
+    yield
+    lim = _joint_limits(ctx, qs, du, v_u, a_u, j_u, why)
+    if ctx.manual:
+        rate = _flange_and_tcp_rate(ctx, qs, du)
+        yield
+        if rate > 1e-9 and ctx.manual_cap_mm_s / rate < lim.v:
+            lim = ULimits(ctx.manual_cap_mm_s / rate, lim.a, lim.j,
+                          "MANUAL reduced speed (250 mm/s)")
+    return CartesianPlan(path, tuple(float(v) for v in q0), check.q_end_deg, lim, speed_mm_s)
+
+
+def run_to_end(gen: Generator[None, None, object]) -> object:
+    """Run a plan generator to completion (headless / tests)."""
+    while True:
+        try:
+            next(gen)
+        except StopIteration as stop:
+            return stop.value

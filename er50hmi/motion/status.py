@@ -1,0 +1,128 @@
+"""What comes out of the motion worker: the status snapshot and the events.
+
+Owns channels 2 and 3 of the worker boundary. :class:`Status` is one
+immutable snapshot, replaced as a whole (never mutated); :class:`Reply` and
+:class:`Event` travel on the lossless event queue.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import Enum
+
+from er50hmi.motion.commands import OperatingMode, SpeedMode
+
+
+class AxisState(Enum):
+    DISABLED = "Disabled"
+    STANDSTILL = "StandStill"
+    HOMING = "Homing"
+    DISCRETE_MOTION = "DiscreteMotion"
+    CONTINUOUS_MOTION = "ContinuousMotion"
+    STOPPING = "Stopping"
+    ERROR_STOP = "ErrorStop"
+
+
+class GroupState(Enum):
+    DISABLED = "GroupDisabled"
+    STANDBY = "GroupStandby"
+    MOVING = "GroupMoving"
+    HOMING = "GroupHoming"
+    STOPPING = "GroupStopping"
+    ERROR_STOP = "GroupErrorStop"
+
+
+class ReplyKind(Enum):
+    ACCEPTED = "accepted"
+    REJECTED = "rejected"
+    DONE = "done"
+    FAILED = "failed"
+
+
+@dataclass(frozen=True)
+class Reply:
+    """The worker's answer about one command id."""
+
+    id: int
+    kind: ReplyKind
+    reason: str = ""
+    command: str = ""
+
+    @property
+    def final(self) -> bool:
+        return self.kind is not ReplyKind.ACCEPTED
+
+
+class Severity(Enum):
+    INFO = "info"
+    WARNING = "warning"
+    ERROR = "error"
+
+
+@dataclass(frozen=True)
+class Event:
+    """Something an operator should see in the alarm pane / log."""
+
+    t_s: float
+    severity: Severity
+    code: str
+    message: str
+
+
+@dataclass(frozen=True)
+class CycleInfo:
+    period_us: float = 0.0
+    lateness_p50_us: float = 0.0
+    lateness_p99_us: float = 0.0
+    lateness_max_us: float = 0.0
+    exec_p99_us: float = 0.0
+    overruns: int = 0
+    cycles: int = 0
+    realtime: bool = False
+    realtime_message: str = ""
+    sim_time: bool = False
+
+
+@dataclass(frozen=True)
+class Status:
+    """One immutable snapshot of the controller."""
+
+    seq: int = 0
+    t_s: float = 0.0
+    joints_deg: tuple[float, ...] = (0.0,) * 6        # actual (from the drives)
+    cmd_joints_deg: tuple[float, ...] = (0.0,) * 6    # commanded
+    tcp_pose: tuple[float, ...] = (0.0,) * 6          # actual TCP, base frame
+    tcp_pose_frame: tuple[float, ...] = (0.0,) * 6    # actual TCP in the selected frame
+    tcp_speed_mm_s: float = 0.0                       # commanded TCP speed
+    axis_states: tuple[AxisState, ...] = (AxisState.DISABLED,) * 6
+    group_state: GroupState = GroupState.DISABLED
+    drive_states: tuple[str, ...] = ("",) * 6         # CiA 402 state names
+    drive_errors: tuple[int, ...] = (0,) * 6
+    powered: bool = False
+    estop_latched: bool = False
+    stop_held: bool = False
+    paused: bool = False
+    mode: OperatingMode = OperatingMode.MANUAL
+    speed_mode: SpeedMode = SpeedMode.SLOW
+    override_percent: float = 100.0
+    frame: str = "base"
+    tool: str = "flange"
+    frames: tuple[str, ...] = ("base", "tool")
+    tools: tuple[str, ...] = ("flange",)
+    lease_alive: bool = False
+    active_command: str = ""
+    active_id: int = 0
+    active_tag: int = 0
+    progress: float = 0.0           # of the active motion, 0..1
+    queued: int = 0
+    last_id: int = 0                # the last command id applied
+    warnings: tuple[str, ...] = ()  # limit / singularity warnings now
+    error: str = ""                 # why the group is in ErrorStop
+    compensation: bool = True
+    recording: str = ""
+    cycle: CycleInfo = field(default_factory=CycleInfo)
+    controller_lost: bool = False
+
+    @property
+    def moving(self) -> bool:
+        return self.group_state in (GroupState.MOVING, GroupState.HOMING, GroupState.STOPPING)

@@ -50,7 +50,27 @@ def _parser() -> argparse.ArgumentParser:
                     help="previous joints for the least-change pick (default: home)")
     ik.add_argument("--all", action="store_true", help="list every solution")
     ik.add_argument("--json", action="store_true", help="machine-readable output")
+
+    chk = sub.add_parser("check", help="compile program files and print diagnostics")
+    chk.add_argument("files", nargs="+", metavar="FILE", help="program .txt files")
+
+    run = sub.add_parser("run", help="run a program on the simulated cell (AUTOMATIC)")
+    run.add_argument("file", metavar="FILE", help="program .txt file")
+    run.add_argument("--fast", action="store_true",
+                     help="simulated time, as fast as the CPU allows (same code path)")
+    run.add_argument("--record", metavar="CSV", help="record every cycle to this CSV file")
+    run.add_argument("--report", metavar="MD", help="write the accuracy report (Markdown)")
+    run.add_argument("--plot", metavar="PNG", help="write a 3D plot of the TCP path")
+    run.add_argument("--period-ms", type=_period, default=2.0, metavar="MS",
+                     help="cycle period, 1..8 ms (default 2)")
     return p
+
+
+def _period(text: str) -> float:
+    value = _finite(text)
+    if not 1.0 <= value <= 8.0:
+        raise argparse.ArgumentTypeError(f"cycle period must be 1..8 ms, not {text}")
+    return value
 
 
 def _fmt(values: Sequence[float], digits: int = 4) -> str:
@@ -132,6 +152,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     np.set_printoptions(suppress=True)
     if args.command == "kin":
         return _cmd_kin(args)
+    if args.command == "check":
+        from er50hmi.program import check_files
+
+        return check_files(args.files)
+    if args.command == "run":
+        from er50hmi.report.run import run_program
+
+        return run_program(args.file, fast=args.fast, record=args.record,
+                           report_md=args.report, plot_png=args.plot,
+                           robot_file=args.robot, period_s=args.period_ms / 1000.0).exit_code
     return _demo()
 
 

@@ -113,6 +113,7 @@ class SimDrive:
         self._demand_deg = self.position_deg
         self._init_left = params.init_cycles
         self._last_cw = 0
+        self._steady_state: DriveState | None = None
         self._last_target = 0
         self._mode = MODE_CSP
         self._missed = 0
@@ -204,8 +205,13 @@ class SimDrive:
                 trigger = Event.FAULT_DETECTED
                 self._latched_error = self._pending_fault or self._fault_cause
             self._pending_fault = ERR_NONE
+        elif cw == self._last_cw and state is self._steady_state:
+            # Same word, same state, and it changed nothing last cycle: the
+            # lookup would give the same "no transition" again.
+            trigger = None
         else:
             trigger = drive_command(cw, self._last_cw)
+            self._steady_state = None
         self._last_cw = cw
         self._last_target = target
         self._mode = mode
@@ -216,8 +222,11 @@ class SimDrive:
 
     def _apply(self, trigger: Command | Event) -> None:
         transition = TRANSITIONS.get((self.state, trigger))
-        if transition is None:
-            return  # illegal in this state: the drive ignores it
+        if transition is None or transition.target is self.state:
+            if isinstance(trigger, Command):
+                self._steady_state = self.state
+            if transition is None:
+                return  # illegal in this state: the drive ignores it
         state = transition.target
         self.state = state
         if state is _S.OPERATION_ENABLED:

@@ -23,7 +23,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from er50hmi.kinematics import solver
-from er50hmi.kinematics.orientation import matrix_to_pose, pose_to_matrix
+from er50hmi.kinematics.orientation import matrix_to_euler, matrix_to_pose, pose_to_matrix
 from er50hmi.kinematics.robotfile import RobotModel, load_robot_model
 
 _DEG = math.pi / 180.0
@@ -136,6 +136,34 @@ class Robot:
                      ) -> tuple[float, float, float, float, float, float]:
         """(x, y, z mm, a, b, c deg) of the flange or TCP, in the robot's convention."""
         return matrix_to_pose(self.forward_rows(q_deg, tool), self.convention)
+
+    def forward_batch(self, q_deg: np.ndarray, tool: np.ndarray | None = None) -> np.ndarray:
+        """Vectorised FK of N joint vectors (N, 6) deg -> (N, 4, 4) flange or TCP poses."""
+        q = np.radians(np.asarray(q_deg, dtype=float) + np.array(self._off_deg))
+        n = q.shape[0]
+        t = np.broadcast_to(np.eye(4), (n, 4, 4)).copy()
+        a_i = np.zeros((n, 4, 4))
+        a_i[:, 3, 3] = 1.0
+        for i, (d, a, ca, sa) in enumerate(self.geometry.dh):
+            c, s = np.cos(q[:, i]), np.sin(q[:, i])
+            a_i[:, 0, 0], a_i[:, 0, 1], a_i[:, 0, 2], a_i[:, 0, 3] = c, -ca * s, sa * s, a * c
+            a_i[:, 1, 0], a_i[:, 1, 1], a_i[:, 1, 2], a_i[:, 1, 3] = s, ca * c, -sa * c, a * s
+            a_i[:, 2, 1], a_i[:, 2, 2], a_i[:, 2, 3] = sa, ca, d
+            t = t @ a_i
+        if tool is not None:
+            t = t @ np.asarray(tool, dtype=float)
+        return t
+
+    def poses_batch(self, q_deg: np.ndarray, tool: np.ndarray | None = None) -> np.ndarray:
+        """(N, 6) poses (x, y, z mm, a, b, c deg) of N joint vectors, robot convention."""
+        t = self.forward_batch(q_deg, tool)
+        out = np.empty((t.shape[0], 6))
+        out[:, :3] = t[:, :3, 3]
+        conv = self.convention
+        rots = t[:, :3, :3].tolist()
+        for k, r in enumerate(rots):
+            out[k, 3:] = matrix_to_euler(r, conv)
+        return out
 
     def pose_to_matrix(self, pose: Sequence[float]) -> np.ndarray:
         return pose_to_matrix(pose, self.convention)
@@ -363,6 +391,31 @@ class Robot:
     def axes_from_counts(self, counts: Sequence[int]) -> np.ndarray:
         k = self._counts_per_deg
         return np.array([counts[i] / k[i] for i in range(6)])
+
+    # The two conversions the motion cycle uses, on plain floats (no arrays):
+    # joint degrees -> axis angles (coupling) -> drive counts, and back.
+    def counts_from_joints(self, q_deg: Sequence[float], coupled: bool = True) -> list[int]:
+        """Drive counts that put the joints at q (``coupled=False``: m = q, no compensation)."""
+        k = self._counts_per_deg
+        q4, q5, q6 = float(q_deg[3]), float(q_deg[4]), float(q_deg[5])
+        if coupled:
+            m5 = q5 - self._r45 * q4
+            m6 = q6 - self._r46 * q4 - self._r56 * m5
+        else:
+            m5, m6 = q5, q6
+        return [round(float(q_deg[0]) * k[0]), round(float(q_deg[1]) * k[1]),
+                round(float(q_deg[2]) * k[2]), round(q4 * k[3]), round(m5 * k[4]),
+                round(m6 * k[5])]
+
+    def joints_from_counts(self, counts: Sequence[int], coupled: bool = True
+                           ) -> tuple[float, ...]:
+        """Joint angles seen through the drive counts (the inverse of the above)."""
+        k = self._counts_per_deg
+        m = [counts[i] / k[i] for i in range(6)]
+        if not coupled:
+            return tuple(m)
+        return (m[0], m[1], m[2], m[3], m[4] + self._r45 * m[3],
+                m[5] + self._r46 * m[3] + self._r56 * m[4])
 
     @property
     def counts_per_deg(self) -> tuple[float, ...]:

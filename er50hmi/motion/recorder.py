@@ -1,7 +1,8 @@
 """Per-cycle recording: a bounded ring for live plots and a lossless CSV stream.
 
 Owns the record of commanded and actual joints and TCP poses. The cycle only
-appends one tuple of floats (:meth:`Recorder.add`); formatting and writing
+appends one tuple of floats (:meth:`Recorder.add`: t, commanded joints, actual
+joints, line); the TCP poses (vectorised FK), the formatting and the writing
 happen in :meth:`Recorder.flush`, which the worker calls in the slack after
 its cycle's work (or every few hundred rows on simulated time), so no row is
 ever lost and the cycle's critical path holds no file I/O.
@@ -15,7 +16,10 @@ from __future__ import annotations
 
 import os
 from collections import deque
+from collections.abc import Callable
 from typing import TextIO
+
+import numpy as np
 
 COLUMNS: tuple[str, ...] = (
     "t_s",
@@ -26,14 +30,16 @@ COLUMNS: tuple[str, ...] = (
     "line",
 )
 
-Row = tuple[float, ...]
+Row = tuple[float, ...]  # t_s, cmd q1..q6, act q1..q6, line
+PosesFn = Callable[[np.ndarray], np.ndarray]  # (N, 6) joints deg -> (N, 6) poses
 
 
 class Recorder:
     """The ring (always on, bounded) and the optional CSV stream."""
 
-    def __init__(self, ring_rows: int = 5000) -> None:
-        self.ring: deque[Row] = deque(maxlen=ring_rows)
+    def __init__(self, poses: PosesFn, ring_rows: int = 5000) -> None:
+        self.poses = poses
+        self._raw: deque[Row] = deque(maxlen=ring_rows)
         self._pending: list[Row] = []
         self._file: TextIO | None = None
         self.path = ""
@@ -64,9 +70,21 @@ class Recorder:
 
     def add(self, row: Row) -> None:
         """Called once per cycle: O(1), no formatting."""
-        self.ring.append(row)
+        self._raw.append(row)
         if self._file is not None:
             self._pending.append(row)
+
+    def _full(self, rows: list[Row]) -> np.ndarray:
+        """Rows with the TCP poses filled in: one row per cycle, columns as COLUMNS."""
+        arr = np.array(rows, dtype=float).reshape(-1, 14)
+        cmd_pose = self.poses(arr[:, 1:7])
+        act_pose = self.poses(arr[:, 7:13])
+        return np.hstack((arr[:, :13], cmd_pose, act_pose, arr[:, 13:14]))
+
+    @property
+    def ring(self) -> np.ndarray:
+        """The last cycles (bounded) as an (N, len(COLUMNS)) array, for live plots/tests."""
+        return self._full(list(self._raw))
 
     @property
     def pending(self) -> int:
@@ -78,10 +96,9 @@ class Recorder:
         if f is None or not self._pending:
             return
         rows = self._pending if max_rows is None else self._pending[:max_rows]
-        lines = []
-        for r in rows:
-            lines.append(",".join([f"{r[0]:.6f}"] + [f"{v:.6f}" for v in r[1:-1]]
-                                  + [str(int(r[-1]))]))
+        full = self._full(rows)
+        fmt = ",".join(["%.6f"] * (full.shape[1] - 1))
+        lines = [fmt % tuple(vals[:-1]) + f",{int(vals[-1])}" for vals in full.tolist()]
         try:
             f.write("\n".join(lines) + "\n")
         except OSError as exc:

@@ -177,7 +177,8 @@ class CycleStats:
         return ordered[min(rank, len(ordered)) - 1]
 
     def snapshot(self) -> dict[str, float | int | None]:
-        """Summary in microseconds; percentiles cover the last ``capacity`` cycles.
+        """Summary in microseconds; percentiles cover the last ``capacity`` cycles,
+        maxima and counters the whole run.
 
         Keys: ``period_us, lateness_p50_us, lateness_p99_us, lateness_max_us,
         exec_p50_us, exec_p99_us, exec_max_us, overruns, skipped, cycles,

@@ -27,7 +27,14 @@ from typing import Any, Protocol
 import numpy as np
 
 from er50hmi.fieldbus.bus import BusInputs, BusOutputs, DriveBus
-from er50hmi.fieldbus.cia402 import Cia402Master, DriveState, Wish, axis_error_text, state_of
+from er50hmi.fieldbus.cia402 import (
+    CW_ENABLE_OPERATION,
+    Cia402Master,
+    DriveState,
+    Wish,
+    axis_error_text,
+    state_of,
+)
 from er50hmi.kinematics.frames import Frame
 from er50hmi.kinematics.orientation import matrix_to_pose
 from er50hmi.kinematics.robot import Robot
@@ -129,6 +136,7 @@ class MotionWorker(threading.Thread):
         self.wish = Wish.DISABLED
         self.drive_states: list[DriveState | None] = [None] * 6
         self.compensation = True
+        self.powered = False  # all six drives in operation enabled (set from the feedback)
         # joints
         self.act_q: Joints = (0.0,) * 6
         self.cmd_q: Joints = (0.0,) * 6
@@ -166,10 +174,9 @@ class MotionWorker(threading.Thread):
         self.stop_reply: list[int] = []
         self.pause_reply: list[int] = []
         self.warnings: tuple[str, ...] = ()
-        self.recorder = Recorder()
+        self.recorder = Recorder(lambda q: robot.poses_batch(q, self.tool))
         self.prev_cmd_tcp: tuple[float, float, float] | None = None
         self.prev_cmd_flange: tuple[float, float, float] | None = None
-        self.tcp_speed = 0.0
         self.latest: Status = Status()
         self._outgoing: list[Reply | Event] = []
         self._has_plant = callable(getattr(bus, "plant_joints_deg", None))
@@ -210,10 +217,6 @@ class MotionWorker(threading.Thread):
                 self.axes[i] = a
         return True
 
-    @property
-    def powered(self) -> bool:
-        return all(s is DriveState.OPERATION_ENABLED for s in self.drive_states)
-
     def lease_alive(self) -> bool:
         return self.t <= self.lease_until
 
@@ -230,22 +233,29 @@ class MotionWorker(threading.Thread):
     # ---- feedback / setpoints (the one place joint degrees meet counts) -------------
     def _read_feedback(self) -> None:
         inp = self.inp
-        robot = self.robot
-        m = robot.axes_from_counts(inp.position_actual)
-        q = robot.joints_from_axes(m) if self.compensation else m
-        self.act_q = tuple(float(v) for v in q)
+        self.act_q = self.robot.joints_from_counts(inp.position_actual, self.compensation)
+        enabled = True
         for i in range(6):
-            self.drive_states[i] = state_of(inp.statusword[i])
+            st = state_of(inp.statusword[i])
+            self.drive_states[i] = st
+            enabled = enabled and st is DriveState.OPERATION_ENABLED
+        self.powered = enabled
 
     def _write_setpoints(self) -> None:
-        robot = self.robot
-        m = robot.axes_from_joints(self.cmd_q) if self.compensation else self.cmd_q
-        counts = robot.counts_from_axes(m)
+        counts = self.robot.counts_from_joints(self.cmd_q, self.compensation)
         out = self.out
+        enabled = DriveState.OPERATION_ENABLED
+        steady = self.wish is Wish.ENABLED and self.reset_pending is None
         for i in range(6):
             out.target_position[i] = counts[i]
-            out.controlword[i] = self.masters[i].controlword(self.drive_states[i],
-                                                             self._wish_for(i))
+            master = self.masters[i]
+            if (steady and self.drive_states[i] is enabled
+                    and master.last_controlword == CW_ENABLE_OPERATION):
+                # The common case, without the table lookup: stay in operation enabled.
+                out.controlword[i] = CW_ENABLE_OPERATION
+            else:
+                out.controlword[i] = master.controlword(self.drive_states[i],
+                                                        self._wish_for(i))
 
     def _wish_for(self, i: int) -> Wish:
         st = self.drive_states[i]
@@ -893,26 +903,38 @@ class MotionWorker(threading.Thread):
                     self._error_stop(f"safety: J{i + 1} commanded at {rate:.1f} deg/s, "
                                      f"above its {model.max_speed_deg_s[i]:g} deg/s")
                     return q_prev
-        mf = self.robot.forward_rows(q)
-        pf = (mf[0][3], mf[1][3], mf[2][3])
-        tool = self.tool
-        if tool is not None:
-            mt = self.robot.forward_rows(q, tool)
-            pt = (mt[0][3], mt[1][3], mt[2][3])
-        else:
-            pt = pf
+        if self.mode is not c.OperatingMode.MANUAL:
+            self.prev_cmd_tcp = self.prev_cmd_flange = None
+            return q
+        pt, pf = self._tcp_and_flange(q)
         speed = 0.0
         if self.prev_cmd_tcp is not None and self.prev_cmd_flange is not None:
             speed = max(math.dist(pt, self.prev_cmd_tcp), math.dist(pf, self.prev_cmd_flange))
             speed /= self.dt
         self.prev_cmd_tcp, self.prev_cmd_flange = pt, pf
-        self.tcp_speed = speed
-        if (self.mode is c.OperatingMode.MANUAL and self.estop is None
+        if (self.estop is None
                 and speed > model.manual_tcp_speed_max_mm_s * SPEED_MONITOR_TOL):
             self._error_stop(f"safety: MANUAL speed {speed:.1f} mm/s above "
                              f"{model.manual_tcp_speed_max_mm_s:g} mm/s")
             return q_prev
         return q
+
+    def _tcp_and_flange(self, q: Joints) -> tuple[tuple[float, float, float],
+                                                  tuple[float, float, float]]:
+        mf = self.robot.forward_rows(q)
+        pf = (mf[0][3], mf[1][3], mf[2][3])
+        tool = self.tool
+        if tool is None:
+            return pf, pf
+        mt = self.robot.forward_rows(q, tool)
+        return (mt[0][3], mt[1][3], mt[2][3]), pf
+
+    def _commanded_speed(self) -> float:
+        """Commanded TCP / flange speed (mm/s) of the last cycle."""
+        prev = tuple(a - v * self.dt for a, v in zip(self.cmd_q, self.cmd_v, strict=True))
+        pt0, pf0 = self._tcp_and_flange(prev)
+        pt1, pf1 = self._tcp_and_flange(self.cmd_q)
+        return max(math.dist(pt0, pt1), math.dist(pf0, pf1)) / self.dt
 
     # ---- planning in the slack -----------------------------------------------------------------
     def _plan_in_slack(self, budget_end_ns: int | None) -> None:
@@ -1005,23 +1027,13 @@ class MotionWorker(threading.Thread):
 
     # ---- outputs: record and status -----------------------------------------------------
     def _record(self) -> None:
-        robot, tool = self.robot, self.tool
-        conv = robot.convention
-        cq = self.cmd_q
         aq = tuple(self.bus.plant_joints_deg()) if self._has_plant else self.act_q  # type: ignore[attr-defined]
-        cp = matrix_to_pose(robot.forward_rows(cq, tool), conv)
-        ap = matrix_to_pose(robot.forward_rows(aq, tool), conv)
         tag = self.motion.tag if self.motion is not None else 0
-        self.recorder.add((self.t, *cq, *aq, *cp, *ap, float(tag)))
+        self.recorder.add((self.t, *self.cmd_q, *aq, float(tag)))
 
     def _build_status(self) -> Status:
         robot = self.robot
-        ring = self.recorder.ring
-        if ring:
-            last = ring[-1]
-            act_pose = last[19:25]
-        else:
-            act_pose = matrix_to_pose(robot.forward_rows(self.act_q, self.tool), robot.convention)
+        act_pose = matrix_to_pose(robot.forward_rows(self.act_q, self.tool), robot.convention)
         pose_frame = act_pose
         if self.frame_name in self.user_frames:
             fr = self.user_frames[self.frame_name]
@@ -1046,9 +1058,15 @@ class MotionWorker(threading.Thread):
         m = self.motion
         if m is not None and m.warning:
             warnings.append(m.warning)
-        snap = self.stats.snapshot() if self.cycles % 100 == 0 or not self.latest.cycle.cycles \
-            else None
-        cycle = self.latest.cycle
+        # Sorting the lateness ring costs ~0.5 ms: a few times a second is plenty,
+        # and on simulated time there is no lateness to report.
+        snap = None
+        if not self.cfg.sim_time and (self.cycles % 200 == 0 or not self.latest.cycle.cycles):
+            snap = self.stats.snapshot()
+        elif self.cfg.sim_time:
+            cycle = replace(self.latest.cycle, cycles=self.cycles, sim_time=True,
+                            period_us=self.dt * 1e6)
+        cycle = self.latest.cycle if not self.cfg.sim_time else cycle
         if snap is not None:
             cycle = CycleInfo(
                 period_us=float(snap["period_us"] or 0.0),
@@ -1063,7 +1081,7 @@ class MotionWorker(threading.Thread):
         return Status(
             seq=self.seq, t_s=self.t, joints_deg=self.act_q, cmd_joints_deg=self.cmd_q,
             tcp_pose=tuple(act_pose), tcp_pose_frame=tuple(pose_frame),
-            tcp_speed_mm_s=self.tcp_speed, axis_states=tuple(self.axes),
+            tcp_speed_mm_s=self._commanded_speed(), axis_states=tuple(self.axes),
             group_state=self.group,
             drive_states=tuple(s.value if s is not None else "unknown"
                                for s in self.drive_states),

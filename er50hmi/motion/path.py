@@ -339,13 +339,25 @@ def find_start(robot: Robot, path: CartesianPath, near_deg: Sequence[float],
     in-range solution, nearest first. Returns (q_start, its check) or
     (None, the first failure).
     """
+    gen = iter_find_start(robot, path, near_deg, tool)
+    while True:
+        try:
+            next(gen)
+        except StopIteration as stop:
+            return stop.value
+
+
+def iter_find_start(robot: Robot, path: CartesianPath, near_deg: Sequence[float],
+                    tool: np.ndarray | None = None
+                    ) -> Generator[None, None, tuple[tuple[float, ...] | None, PathCheck]]:
+    """:func:`find_start` as a generator for planning in the worker's slack."""
     start = path.pose_rows(0.0)
     near = tuple(float(v) for v in near_deg)
     sols = [s for s in robot.inverse_all(start, tool=tool, q4_hint_deg=near[3]) if s.in_range]
     sols.sort(key=lambda s: sum((a - b) ** 2 for a, b in zip(s.q, near, strict=True)))
     first_fail: PathCheck | None = None
     for s in sols:
-        chk = check_path(robot, path, s.q, tool)
+        chk = yield from iter_check_path(robot, path, s.q, tool)
         if chk.ok:
             return tuple(float(v) for v in s.q), chk
         if first_fail is None:

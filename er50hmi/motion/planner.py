@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from er50hmi.kinematics.robot import Robot
-from er50hmi.motion.path import CartesianPath, iter_check_path
+from er50hmi.motion.path import CartesianPath, iter_check_path, iter_find_start
 from er50hmi.motion.speeds import MANUAL_PLAN_SHARE
 
 # Shares of each joint's limits a planned path may use: the rest is kept
@@ -106,8 +106,8 @@ def _joint_limits(ctx: PlanContext, qs: Sequence[Sequence[float]], du: float,
         if q1max[i] > 1e-12:
             if vmax / q1max[i] < v_u:
                 v_u, why = vmax / q1max[i], f"J{i + 1} speed limit"
-            a_u = min(a_u, JOINT_ACCEL_SHARE * amax / q1max[i])
-            j_u = min(j_u, jmax / q1max[i])
+            a_u = min(a_u, float(JOINT_ACCEL_SHARE * amax / q1max[i]))
+            j_u = min(j_u, float(jmax / q1max[i]))
         if q2max[i] > 1e-12:
             # q'' u'^2 must stay within the other half of the acceleration.
             v_curv = math.sqrt((1.0 - JOINT_ACCEL_SHARE) * amax / q2max[i])
@@ -168,7 +168,16 @@ def plan_cartesian(ctx: PlanContext, path: CartesianPath, q0: Sequence[float],
                          f"0 < speed <= {cart.max_orient_speed_deg_s:g} deg/s")
     check = yield from iter_check_path(robot, path, q0, ctx.tool)
     if not check.ok:
-        return Rejection(check.reason)
+        # Say whether another start configuration would do (the planner finds it).
+        q_alt, _ = yield from iter_find_start(robot, path, q0, ctx.tool)
+        hint = ""
+        if q_alt is not None and max(abs(a - b) for a, b in zip(q_alt, q0, strict=True)) > 1e-6:
+            res = robot.inverse(path.pose_rows(0.0), near=q_alt, tool=ctx.tool)
+            cfg = "/".join(res.solution.config) if res.solution else ""
+            hint = ("; the path is feasible from the start configuration "
+                    f"J = ({', '.join(f'{v:.3f}' for v in q_alt)}) [{cfg}]: "
+                    "MoveJ there first")
+        return Rejection(check.reason + hint)
     assert check.q_end_deg is not None
     length, angle = path.length_mm, path.angle_deg
     v_u = a_u = j_u = math.inf

@@ -140,16 +140,28 @@ def analyse(program: Program, rows: np.ndarray) -> Report:
         mask = line_col == line
         if not mask.any():
             continue
-        d = np.linalg.norm(act[mask] - target, axis=1)
-        k = int(np.argmin(d))
-        reached = act[mask][k]
+        reached, dist = _closest_on_polyline(act[mask], target)
         points.append(PointResult(name, "via", tuple(target.tolist()), tuple(reached.tolist()),
-                                  float(d[k])))
+                                  dist))
     order = {p.name: i for i, p in enumerate(program.points)}
     points.sort(key=lambda p: order.get(p.name, 1 << 30))
     t = rows[:, COL["t_s"]]
     return Report(program.file, tuple(points), tuple(paths),
                   float(t[-1] - t[0]) if len(t) else 0.0, len(rows))
+
+
+def _closest_on_polyline(pts: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, float]:
+    """The point of the recorded path (its cycles joined by segments) closest to target."""
+    if len(pts) == 1:
+        return pts[0], float(np.linalg.norm(pts[0] - target))
+    a, b = pts[:-1], pts[1:]
+    d = b - a
+    dd = np.einsum("ij,ij->i", d, d)
+    u = np.clip(np.einsum("ij,ij->i", target - a, d) / np.where(dd > 0, dd, 1.0), 0.0, 1.0)
+    closest = a + u[:, None] * d
+    dist = np.linalg.norm(closest - target, axis=1)
+    k = int(np.argmin(dist))
+    return closest[k], float(dist[k])
 
 
 def render_markdown(report: Report, targets_mm: tuple[float, float] = (0.01, 0.001)) -> str:
@@ -197,14 +209,25 @@ def plot_path(program: Program, rows: np.ndarray, out_png: str | Path,
     fig = plt.figure(figsize=(8, 7), dpi=110)
     ax = fig.add_subplot(111, projection="3d")
     line_col = rows[:, COL["line"]]
-    moving = line_col > 0
-    act = rows[moving][:, ACT_XYZ]
-    cmd = rows[moving][:, CMD_XYZ]
-    step = max(1, len(act) // 5000)
-    ax.plot(cmd[::step, 0], cmd[::step, 1], cmd[::step, 2], color="#999999", lw=3,
-            label="commanded TCP")
-    ax.plot(act[::step, 0], act[::step, 1], act[::step, 2], color="#1f77b4", lw=1.2,
-            label="actual TCP (simulated drives)")
+    cart_lines = [st.line for st in program.steps if isinstance(st, MoveL | MoveC)]
+    cart = np.isin(line_col, cart_lines)
+    other = (line_col != 0) & ~cart
+    every = max(1, len(rows) // 8000)
+    if other.any():
+        joint = rows[other][::every][:, ACT_XYZ]
+        ax.plot(joint[:, 0], joint[:, 1], joint[:, 2], color="#bbbbbb", lw=0.8, ls="--",
+                label="joint moves (MoveJ, approach)")
+    for line_no in cart_lines:
+        sel = line_col == line_no
+        if not sel.any():
+            continue
+        cmd = rows[sel][::every][:, CMD_XYZ]
+        act = rows[sel][::every][:, ACT_XYZ]
+        first = line_no == cart_lines[0]
+        ax.plot(cmd[:, 0], cmd[:, 1], cmd[:, 2], color="#999999", lw=3,
+                label="commanded TCP" if first else None)
+        ax.plot(act[:, 0], act[:, 1], act[:, 2], color="#1f77b4", lw=1.2,
+                label="actual TCP (simulated drives)" if first else None)
     for p in program.points:
         ax.scatter(*p.pose[:3], color="#d62728", s=30)
         ax.text(p.pose[0], p.pose[1], p.pose[2], f"  {p.name}", color="#d62728")

@@ -95,6 +95,8 @@ def can_jog(s: Status, axis: int) -> Verdict:
         return _no("jog is only allowed in MANUAL mode")
     if s.group_state is not GroupState.STANDBY:
         return _no(f"jog needs the group at standstill (it is {s.group_state.value})")
+    if s.queued:
+        return _no("motion is queued: let it finish or stop it before jogging")
     return OK
 
 
@@ -106,6 +108,8 @@ def can_jog_cartesian(s: Status, axis: CartesianAxis) -> Verdict:
         return _no("jog is only allowed in MANUAL mode")
     if s.group_state is not GroupState.STANDBY:
         return _no(f"jog needs the group at standstill (it is {s.group_state.value})")
+    if s.queued:
+        return _no("motion is queued: let it finish or stop it before jogging")
     return OK
 
 

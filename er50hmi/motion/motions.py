@@ -70,6 +70,11 @@ class Motion:
     def progress(self) -> float:
         return 1.0 if self.done else 0.0
 
+    @property
+    def start_q(self) -> Joints | None:
+        """The joints the motion was planned from (None: starts anywhere)."""
+        return None
+
 
 class JointLineMotion(Motion):
     """MoveJ / Home: a synchronised joint line, u(t) from a jerk-limited profile."""
@@ -84,6 +89,10 @@ class JointLineMotion(Motion):
         self._dq = tuple(b - a for a, b in zip(plan.q0, plan.q1, strict=True))
         lim = plan.limits
         self.profile = PathProfile(dt_s, lim.v, lim.a, lim.j)
+
+    @property
+    def start_q(self) -> Joints | None:
+        return self.q0
 
     def step(self, q_prev: Joints) -> Joints:
         u = self.profile.step()
@@ -126,6 +135,10 @@ class CartesianMotion(Motion):
         self.tool = tool
         lim = plan.limits
         self.profile = PathProfile(dt_s, lim.v, lim.a, lim.j)
+
+    @property
+    def start_q(self) -> Joints | None:
+        return self.plan.q0
 
     def step(self, q_prev: Joints) -> Joints:
         u = self.profile.step()

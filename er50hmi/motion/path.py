@@ -310,6 +310,14 @@ def iter_check_path(robot: Robot, path: CartesianPath, q_start_deg: Sequence[flo
         jumps = [abs(a - b) for a, b in zip(q, q_prev, strict=True)]
         worst = max(range(6), key=lambda i: jumps[i])
         if jumps[worst] > JUMP_DEG_PER_SAMPLE:
+            wrapped = abs(jumps[worst] - 360.0) < JUMP_DEG_PER_SAMPLE
+            if wrapped:
+                # The joint went round through +-180 deg: it would pass its range limit.
+                limit = robot.model.max_deg[worst] if q_prev[worst] > 0 else \
+                    robot.model.min_deg[worst]
+                return PathCheck(False, "out_of_range", u, worst + 1, limit,
+                                 reason=f"{where}: J{worst + 1} would pass its range "
+                                        f"limit {limit:g} deg")
             return PathCheck(False, "jump", u, worst + 1, q[worst],
                              reason=f"{where}: J{worst + 1} would jump {jumps[worst]:.1f} deg "
                                     "(singularity crossed)")

@@ -851,6 +851,14 @@ class MotionWorker(threading.Thread):
         m = self.motion
         if m is None and self.queue and not self.paused:
             qc, m = self.queue.popleft()
+            q0 = m.start_q
+            if q0 is not None and max(abs(a - b) for a, b in zip(q0, q_prev, strict=True)) > 1e-6:
+                # Never a jump: the robot is no longer where this motion was planned from.
+                self._reply(qc, ReplyKind.FAILED, "the robot moved since this motion was "
+                                                  "planned; send it again")
+                self._abort_all("an earlier motion could not start", keep_active=False)
+                self._group_event(MotionEvent.DONE)
+                return q_prev
             self.motion = m
             m.set_override(self.override)
             ev = MotionEvent.HOME if isinstance(qc, c.Home) else MotionEvent.MOVE

@@ -6,7 +6,7 @@ motion commands. It runs in its own thread and talks to the worker only
 through the Cell API; ``Wait`` becomes a ``Dwell`` in the worker's queue, so
 it runs on the worker's clock (simulated time works).
 
-Decisions (docs/language.md, "Running a program"):
+Decisions (docs/language.md, "3a. Running a program"):
 
 - A MoveL / MoveC whose start is not where the robot stands is *approached*
   first with a MoveJ to the statement's taught start joints (at

@@ -1,0 +1,176 @@
+"""Tokens of the program language: the scanner and the split into statements.
+
+Owns the lexical rules (names, numbers with optional units, strings, comments,
+punctuation, the case-insensitive keywords) and the split of the token stream
+at ``;`` into statement chunks. The scanner never fails: a character that is
+not in the language becomes a diagnostic and is skipped, so the parser always
+gets a token stream and the compiler can report every error in one pass.
+
+Positions are 1-based lines and columns counted in characters; a leading
+UTF-8 BOM is skipped and does not count as a column. ``\\r\\n`` line ends work
+because ``\\r`` is whitespace.
+"""
+
+from __future__ import annotations
+
+import re
+import unicodedata
+from dataclasses import dataclass
+
+from lark import Token
+
+# Keyword spellings as the manual writes them; matched case-insensitively.
+STATEMENT_KEYWORDS: dict[str, str] = {
+    "MOVEJ": "MoveJ",
+    "MOVEL": "MoveL",
+    "MOVEC": "MoveC",
+    "WAIT": "Wait",
+    "JUMP": "Jump",
+    "SPEED": "Speed",
+    "TOOL": "Tool",
+    "POINT": "Point",
+}
+CLAUSE_KEYWORDS: dict[str, str] = {"JOINTS": "joints"}
+CANONICAL: dict[str, str] = {**STATEMENT_KEYWORDS, **CLAUSE_KEYWORDS}
+_KEYWORD_TYPE: dict[str, str] = {k.lower(): k for k in CANONICAL}
+
+# Full-width punctuation an IME slips in; read as its ASCII twin after an error.
+_WIDE = {"（": "(", "）": ")", "［": "[", "］": "]", "【": "[", "】": "]", "，": ",",
+         "；": ";", "：": ":", "＝": "=", "、": ","}
+_PUNCT_TYPE = {"(": "LPAR", ")": "RPAR", "[": "LSQB", "]": "RSQB", ",": "_COMMA",
+               ":": "_COLON", "=": "_EQUAL", ";": "SEMI"}
+
+_NUMBER_BODY = r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?"
+# A unit may follow a number on the same line; the look-ahead keeps "s" of "sec" a name.
+_UNIT = r"(?:[ \t]*(?P<unit>%|mm/s|ms|s)(?![\w/]))?"
+_MASTER = re.compile(
+    r"(?P<ws>[ \t\r\f\v\ufeff\u00a0\u3000]+)"
+    r"|(?P<nl>\n)"
+    r"|(?P<comment>(?://|#)[^\r\n]*)"
+    rf"|(?P<number>{_NUMBER_BODY}{_UNIT})"
+    r"|(?P<name>[^\W\d]\w*)"
+    r"|(?P<string>\"[^\"\n]*\"?)"
+    r"|(?P<punct>[()\[\],;:=])"
+    r"|(?P<wide>[（）［］【】，；：＝、])"
+    r"|(?P<bad>.)"
+)
+NUMBER_RE = re.compile(rf"(?P<value>{_NUMBER_BODY}){_UNIT}")
+
+
+@dataclass(frozen=True)
+class LexIssue:
+    line: int
+    col: int
+    message: str
+
+
+@dataclass(frozen=True)
+class Comment:
+    text: str  # including the // or # marker
+    line: int
+    col: int
+    start_pos: int
+    end_pos: int
+
+
+@dataclass(frozen=True)
+class Chunk:
+    """The tokens of one statement (plus any labels before it) and its ``;``."""
+
+    tokens: list[Token]
+    semi: Token | None  # None: the file ended before a ';'
+
+
+@dataclass(frozen=True)
+class Lexed:
+    tokens: list[Token]      # significant tokens, including SEMI
+    comments: list[Comment]
+    issues: list[LexIssue]
+
+
+def _char_name(ch: str) -> str:
+    if ch.isprintable():
+        return f"'{ch}' (U+{ord(ch):04X})" if ord(ch) > 127 else f"'{ch}'"
+    name = unicodedata.name(ch, "")
+    return f"U+{ord(ch):04X}" + (f" {name}" if name else "")
+
+
+def tokenize(text: str) -> Lexed:
+    """Scan ``text`` into tokens; never raises."""
+    tokens: list[Token] = []
+    comments: list[Comment] = []
+    issues: list[LexIssue] = []
+    line = 1
+    line_start = 0
+    # Column 1 is the first character after a BOM, so line 1 starts one later.
+    if text.startswith("\ufeff"):
+        line_start = 1
+    append = tokens.append
+    keyword_type = _KEYWORD_TYPE
+    for m in _MASTER.finditer(text):
+        kind = m.lastgroup
+        start = m.start()
+        if kind == "ws":
+            continue
+        if kind == "nl":
+            line += 1
+            line_start = start + 1
+            continue
+        end = m.end()
+        value = m.group()
+        col = start - line_start + 1
+        if kind == "name":
+            ttype = keyword_type.get(value.lower(), "NAME")
+        elif kind == "number":
+            ttype = "NUMBER"
+        elif kind == "punct":
+            ttype = _PUNCT_TYPE[value]
+        elif kind == "comment":
+            comments.append(Comment(value, line, col, start, end))
+            continue
+        elif kind == "string":
+            ttype = "STRING"
+            if len(value) < 2 or not value.endswith('"'):
+                issues.append(LexIssue(line, col, "unterminated string: a '\"' is missing "
+                                                  "before the end of the line"))
+                value += '"'
+        elif kind == "wide":
+            ascii_twin = _WIDE[value]
+            issues.append(LexIssue(line, col, f"full-width {_char_name(value)} is not part of "
+                                              f"the language; write '{ascii_twin}'"))
+            ttype = _PUNCT_TYPE[ascii_twin]
+            value = ascii_twin
+        else:
+            issues.append(LexIssue(line, col, f"unexpected character {_char_name(value)}"))
+            continue
+        append(Token(ttype, value, start, line, col, line, col + (end - start), end))
+    return Lexed(tokens, comments, issues)
+
+
+def split_statements(tokens: list[Token]) -> list[Chunk]:
+    """Cut the token stream after every ``;``; the last chunk may lack one."""
+    chunks: list[Chunk] = []
+    current: list[Token] = []
+    for tok in tokens:
+        if tok.type == "SEMI":
+            chunks.append(Chunk(current, tok))
+            current = []
+        else:
+            current.append(tok)
+    if current:
+        chunks.append(Chunk(current, None))
+    return chunks
+
+
+def parse_number(text: str) -> tuple[float, str]:
+    """Value and unit ("" if none) of a NUMBER token's text."""
+    m = NUMBER_RE.fullmatch(text)
+    if m is None:  # the scanner only makes NUMBER tokens that match
+        raise ValueError(f"not a number token: {text!r}")
+    return float(m.group("value")), m.group("unit") or ""
+
+
+def is_identifier(name: str) -> bool:
+    """A valid point or label name: a letter (any script) then letters, digits or ``_``."""
+    m = _MASTER.fullmatch(name)
+    return bool(m and m.lastgroup == "name" and name.lower() not in _KEYWORD_TYPE)

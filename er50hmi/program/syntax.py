@@ -1,0 +1,485 @@
+"""The grammar (lark, LALR) and the syntax tree of the program language.
+
+Owns the statement grammar, the cached parser and the recovery that lets one
+pass report every syntax error: the token stream is cut at ``;`` and each
+statement is parsed on its own, so an error in one statement never hides the
+next. A missing ``;`` shows up as a statement that could have ended before the
+next token (the next statement's keyword or label); it is reported just after
+the last token of the unterminated statement and parsing resumes there.
+
+Labels (``loop:``) are recognised before the parser runs: a name followed by
+``:`` at the start of a statement. Everything after them is one statement.
+
+The grammar is deliberately generic about argument shapes (any tuple, list,
+name or number after a keyword): counting and typing arguments is left to the
+compiler, which can then say "MoveJ expects 7 values ..., got 6" instead of
+"unexpected ')'".
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+from dataclasses import dataclass
+from functools import cache
+
+from lark import Lark, Token, Transformer
+from lark.exceptions import UnexpectedInput
+from lark.lexer import Lexer
+
+from er50hmi.program.lexer import (
+    CANONICAL,
+    STATEMENT_KEYWORDS,
+    Chunk,
+    parse_number,
+    split_statements,
+    tokenize,
+)
+
+GRAMMAR = r"""
+start: statement
+
+?statement: command | point
+
+command: (MOVEJ | MOVEL | MOVEC | WAIT | JUMP | SPEED | TOOL) args?
+
+point: POINT NAME _EQUAL tup joints? toolref?
+toolref: TOOL (STRING | NAME)
+
+args: arg (_COMMA arg)*
+?arg: NUMBER        -> num
+    | NAME          -> name
+    | STRING        -> string
+    | tup
+    | lst
+    | joints
+tup: LPAR items? RPAR
+lst: LSQB items? RSQB
+items: arg (_COMMA arg)*
+joints: JOINTS tup
+
+%declare NAME NUMBER STRING MOVEJ MOVEL MOVEC WAIT JUMP SPEED TOOL POINT JOINTS
+%declare LPAR RPAR LSQB RSQB _COMMA _COLON _EQUAL
+"""
+
+STATEMENT_TYPES = frozenset(STATEMENT_KEYWORDS)
+
+
+# ---- syntax tree -------------------------------------------------------------------
+@dataclass(frozen=True, slots=True)
+class Span:
+    line: int
+    col: int
+    end_line: int
+    end_col: int       # the column just after the last character
+    start_pos: int     # character offsets into the source, end exclusive
+    end_pos: int
+
+
+@dataclass(frozen=True, slots=True)
+class Num:
+    value: float
+    unit: str        # "" | "%" | "mm/s" | "s" | "ms"
+    text: str
+    span: Span
+
+
+@dataclass(frozen=True, slots=True)
+class Name:
+    text: str
+    span: Span
+
+
+@dataclass(frozen=True, slots=True)
+class Str:
+    text: str        # without the quotes
+    span: Span
+
+
+@dataclass(frozen=True, slots=True)
+class Tup:
+    items: tuple[Arg, ...]
+    span: Span
+
+
+@dataclass(frozen=True, slots=True)
+class Lst:
+    items: tuple[Arg, ...]
+    span: Span
+
+
+@dataclass(frozen=True, slots=True)
+class JointsLit:
+    values: Tup
+    span: Span
+
+
+Arg = Num | Name | Str | Tup | Lst | JointsLit
+
+
+@dataclass(frozen=True, slots=True)
+class Label:
+    name: str
+    span: Span
+
+
+@dataclass(frozen=True, slots=True)
+class Command:
+    """A statement that starts with a keyword followed by arguments."""
+
+    kind: str            # canonical keyword: "MoveJ", "Wait", ...
+    keyword: str         # as written
+    args: tuple[Arg, ...]
+    span: Span           # from the keyword to the end of the last argument
+    semi_end: int = -1   # offset just after its ';', or -1 when the ';' is missing
+
+
+@dataclass(frozen=True, slots=True)
+class PointSyntax:
+    """``Point NAME = (pose) [joints (q)] [tool NAME|"NAME"]``."""
+
+    keyword: str
+    name: Name
+    pose: Tup
+    joints: Tup | None
+    tool: Str | Name | None
+    span: Span
+    semi_end: int = -1
+
+
+@dataclass(frozen=True, slots=True)
+class BadStatement:
+    """A statement that did not parse; kept so callers can count it."""
+
+    span: Span
+
+
+Item = Label | Command | PointSyntax | BadStatement
+
+
+@dataclass(frozen=True, slots=True)
+class SyntaxIssue:
+    line: int
+    col: int
+    message: str
+    severity: str = "error"
+
+
+@dataclass(frozen=True)
+class Parsed:
+    items: tuple[Item, ...]
+    issues: tuple[SyntaxIssue, ...]
+
+    @property
+    def statement_count(self) -> int:
+        return sum(1 for it in self.items if not isinstance(it, Label))
+
+
+# ---- parser ------------------------------------------------------------------------
+class _TokenListLexer(Lexer):
+    """Hands lark the tokens our own scanner made."""
+
+    def __init__(self, lexer_conf: object) -> None:
+        pass
+
+    def lex(self, data: list[Token]):  # type: ignore[override]
+        return iter(data)
+
+
+def _tok_span(first: Token, last: Token | None = None) -> Span:
+    last = last or first
+    return Span(first.line, first.column, last.end_line, last.end_column,  # type: ignore[arg-type]
+                first.start_pos, last.end_pos)  # type: ignore[arg-type]
+
+
+def _join(a: Span, b: Span) -> Span:
+    return Span(a.line, a.col, b.end_line, b.end_col, a.start_pos, b.end_pos)
+
+
+class _Build(Transformer):
+    """Builds the syntax tree while LALR parses (no intermediate lark tree)."""
+
+    def __init__(self) -> None:
+        super().__init__(visit_tokens=False)
+
+    def start(self, c: list) -> Item:
+        return c[0]  # type: ignore[no-any-return]
+
+    def num(self, c: list) -> Num:
+        tok = c[0]
+        value, unit = parse_number(str(tok))
+        return Num(value, unit, str(tok), _tok_span(tok))
+
+    def name(self, c: list) -> Name:
+        return Name(str(c[0]), _tok_span(c[0]))
+
+    def string(self, c: list) -> Str:
+        return Str(str(c[0])[1:-1], _tok_span(c[0]))
+
+    def items(self, c: list) -> tuple:
+        return tuple(c)
+
+    def tup(self, c: list) -> Tup:
+        inner = c[1] if len(c) == 3 else ()
+        return Tup(inner, _tok_span(c[0], c[-1]))
+
+    def lst(self, c: list) -> Lst:
+        inner = c[1] if len(c) == 3 else ()
+        return Lst(inner, _tok_span(c[0], c[-1]))
+
+    def joints(self, c: list) -> JointsLit:
+        kw, tup = c
+        return JointsLit(tup, _join(_tok_span(kw), tup.span))
+
+    def args(self, c: list) -> tuple:
+        return tuple(c)
+
+    def toolref(self, c: list) -> tuple[str, Str | Name]:
+        tok = c[1]
+        if tok.type == "STRING":
+            return ("tool", Str(str(tok)[1:-1], _tok_span(tok)))
+        return ("tool", Name(str(tok), _tok_span(tok)))
+
+    def command(self, c: list) -> Command:
+        kw: Token = c[0]
+        args: tuple[Arg, ...] = c[1] if len(c) > 1 else ()
+        span = _tok_span(kw)
+        if args:
+            span = _join(span, args[-1].span)
+        return Command(STATEMENT_KEYWORDS[kw.type], str(kw), args, span)
+
+    def point(self, c: list) -> PointSyntax:
+        kw, name_tok, pose = c[0], c[1], c[2]
+        joints: Tup | None = None
+        tool: Str | Name | None = None
+        last: Span = pose.span
+        for extra in c[3:]:
+            if isinstance(extra, JointsLit):
+                joints = extra.values
+                last = extra.span
+            else:
+                tool = extra[1]
+                last = tool.span
+        return PointSyntax(str(kw), Name(str(name_tok), _tok_span(name_tok)), pose, joints,
+                           tool, _join(_tok_span(kw), last))
+
+
+@cache
+def _parser() -> Lark:
+    return Lark(GRAMMAR, parser="lalr", lexer=_TokenListLexer, transformer=_Build())
+
+
+# ---- messages ------------------------------------------------------------------------
+_EXPECTED_NAMES = {
+    "NAME": "a name", "NUMBER": "a number", "STRING": "a string", "LPAR": "'('",
+    "RPAR": "')'", "LSQB": "'['", "RSQB": "']'", "_COMMA": "','", "_COLON": "':'",
+    "_EQUAL": "'='", "$END": "';'",
+    **{k: f"'{v}'" for k, v in CANONICAL.items()},
+    "TOOL_CLAUSE": "'tool'",
+}
+_EXPECTED_ORDER = list(_EXPECTED_NAMES)
+
+
+def describe_token(tok: Token) -> str:
+    if tok.type == "NAME":
+        return f"name '{tok}'"
+    if tok.type == "NUMBER":
+        return f"number {tok}"
+    if tok.type == "STRING":
+        return f"string {tok}"
+    if tok.type == "$END":
+        return "end of statement"
+    return f"'{tok}'"
+
+
+def describe_expected(expected: set[str] | frozenset[str]) -> str:
+    names = [_EXPECTED_NAMES[e] for e in _EXPECTED_ORDER if e in expected]
+    names = list(dict.fromkeys(names))
+    if not names:
+        return "something else"
+    if len(names) == 1:
+        return names[0]
+    return ", ".join(names[:-1]) + " or " + names[-1]
+
+
+def suggest(word: str, choices: list[str]) -> str | None:
+    """The closest of ``choices`` to ``word`` (case-insensitive), if any is close."""
+    lowered = {c.lower(): c for c in choices}
+    found = difflib.get_close_matches(word.lower(), list(lowered), n=1, cutoff=0.6)
+    return lowered[found[0]] if found else None
+
+
+def unknown_statement_message(word: str) -> str:
+    guess = suggest(word, list(STATEMENT_KEYWORDS.values()))
+    msg = f"unknown statement '{word}'"
+    if guess:
+        msg += f"; did you mean {guess}?"
+    return msg
+
+
+# ---- recovery parse ------------------------------------------------------------------
+def _acceptable(exc: UnexpectedInput) -> set[str]:
+    """The terminals the parser could really take at the error.
+
+    LALR merges look-aheads of similar states, so ``exc.expected`` can list
+    tokens that would fail a step later; asking the interactive parser is exact.
+    """
+    ip = getattr(exc, "interactive_parser", None)
+    if ip is not None:
+        try:
+            return set(ip.accepts())
+        except Exception:
+            pass
+    return set(getattr(exc, "expected", ()) or ())
+
+
+def _after(tok: Token) -> tuple[int, int]:
+    return tok.end_line, tok.end_column  # type: ignore[return-value]
+
+
+def _starts_statement(toks: list[Token], k: int) -> bool:
+    """Token k looks like the start of a new statement (keyword or label)."""
+    t = toks[k]
+    if t.type in STATEMENT_TYPES:
+        return True
+    return t.type == "NAME" and k + 1 < len(toks) and toks[k + 1].type == "_COLON"
+
+
+def _next_statement_on_new_line(toks: list[Token], k: int) -> int | None:
+    for i in range(max(k, 1), len(toks)):
+        if toks[i].line > toks[i - 1].end_line and _starts_statement(toks, i):  # type: ignore[operator]
+            return i
+    return None
+
+
+class _ChunkParser:
+    def __init__(self) -> None:
+        self.items: list[Item] = []
+        self.issues: list[SyntaxIssue] = []
+        self.parser = _parser()
+
+    def issue(self, line: int, col: int, message: str, severity: str = "error") -> None:
+        self.issues.append(SyntaxIssue(line, col, message, severity))
+
+    def missing_semi(self, last: Token) -> None:
+        line, col = _after(last)
+        self.issue(line, col, "missing ';' at the end of the statement")
+
+    def bad(self, toks: list[Token]) -> None:
+        self.items.append(BadStatement(_tok_span(toks[0], toks[-1])))
+
+    def chunk(self, chunk: Chunk) -> None:
+        toks = chunk.tokens
+        if not toks:
+            if chunk.semi is not None:
+                self.issue(chunk.semi.line, chunk.semi.column,  # type: ignore[arg-type]
+                           "empty statement: a ';' with nothing before it", "warning")
+            return
+        i = 0
+        n = len(toks)
+        while i < n:
+            j = i
+            while j + 1 < n and toks[j].type == "NAME" and toks[j + 1].type == "_COLON":
+                self.items.append(Label(str(toks[j]), _tok_span(toks[j], toks[j + 1])))
+                j += 2
+            if j >= n:
+                return  # labels only: they need no ';'
+            first = toks[j]
+            if first.type not in STATEMENT_TYPES:
+                if first.type == "NAME" and j + 1 < n and toks[j + 1].type == "_EQUAL":
+                    msg = (f"unknown statement '{first}'; a point declaration starts with "
+                           f"Point: Point {first} = (x, y, z, a, b, c) ...")
+                elif first.type == "NAME":
+                    msg = unknown_statement_message(str(first))
+                else:
+                    msg = (f"a statement starts with a keyword such as MoveJ, MoveL or Wait, "
+                           f"not {describe_token(first)}")
+                self.issue(first.line, first.column, msg)  # type: ignore[arg-type]
+                i = self._resume(toks, j + 1, j)
+                continue
+            i = self._statement(chunk, toks, j)
+
+    def _resume(self, toks: list[Token], k: int, start: int) -> int:
+        """Skip a broken statement; resume at a statement that begins a later line."""
+        nxt = _next_statement_on_new_line(toks, k)
+        if nxt is None:
+            self.bad(toks[start:])
+            return len(toks)
+        self.bad(toks[start:nxt])
+        self.missing_semi(toks[nxt - 1])
+        return nxt
+
+    def _statement(self, chunk: Chunk, toks: list[Token], j: int) -> int:
+        n = len(toks)
+        try:
+            item = self.parser.parse(toks[j:])
+        except UnexpectedInput as exc:
+            return self._recover(chunk, toks, j, exc)
+        self._add(item, chunk.semi)
+        if chunk.semi is None:
+            self.missing_semi(toks[-1])
+        return n
+
+    def _add(self, item: Item, semi: Token | None) -> None:
+        if semi is not None and isinstance(item, (Command, PointSyntax)):
+            item = dataclasses.replace(item, semi_end=semi.end_pos)
+        self.items.append(item)
+
+    def _kind_prefix(self, first: Token) -> str:
+        return f"{STATEMENT_KEYWORDS.get(first.type, str(first))}: "
+
+    def _recover(self, chunk: Chunk, toks: list[Token], j: int, exc: UnexpectedInput) -> int:
+        n = len(toks)
+        tok: Token | None = getattr(exc, "token", None)
+        expected = _acceptable(exc)
+        prefix = self._kind_prefix(toks[j])
+        if toks[j].type == "POINT" and "TOOL" in expected:
+            expected = (expected - {"TOOL"}) | {"TOOL_CLAUSE"}
+        if tok is None or tok.type == "$END":
+            last = toks[-1]
+            if chunk.semi is not None:
+                line, col = chunk.semi.line, chunk.semi.column
+                where = "before ';'"
+            else:
+                line, col = _after(last)
+                where = "at the end of the file"
+            self.issue(line, col, f"{prefix}the statement ends too early: expected "  # type: ignore[arg-type]
+                                  f"{describe_expected(expected)} {where}")
+            self.bad(toks[j:])
+            return n
+        k = next((i for i in range(j, n) if toks[i].start_pos == tok.start_pos), n)
+        if k >= n:
+            self.issue(tok.line, tok.column, f"{prefix}unexpected {describe_token(tok)}")  # type: ignore[arg-type]
+            self.bad(toks[j:])
+            return n
+        new_line = tok.line > toks[k - 1].end_line  # type: ignore[operator]
+        if "$END" in expected and k > j and (
+                new_line or (_starts_statement(toks, k) and k - j > 1)):
+            try:
+                item = self.parser.parse(toks[j:k])
+            except UnexpectedInput:
+                item = None
+            if item is not None:
+                self._add(item, None)
+                self.missing_semi(toks[k - 1])
+                return k
+        msg = f"{prefix}unexpected {describe_token(tok)}; expected {describe_expected(expected)}"
+        if tok.type == "NAME":
+            words = [_EXPECTED_NAMES[e].strip("'") for e in expected
+                     if e in CANONICAL or e == "TOOL_CLAUSE"]
+            guess = suggest(str(tok), words) if words else None
+            if guess:
+                msg += f" (did you mean '{guess}'?)"
+        self.issue(tok.line, tok.column, msg)  # type: ignore[arg-type]
+        return self._resume(toks, k + 1, j)
+
+
+def parse(text: str) -> Parsed:
+    """Parse a whole program; never raises. Every syntax problem is an issue."""
+    lexed = tokenize(text)
+    p = _ChunkParser()
+    for li in lexed.issues:
+        p.issue(li.line, li.col, li.message)
+    for chunk in split_statements(lexed.tokens):
+        p.chunk(chunk)
+    return Parsed(tuple(p.items), tuple(p.issues))

@@ -1,0 +1,48 @@
+"""The compile-speed requirement: 10,000 statements with reach and path checks in <= 2 s."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+BENCH = Path(__file__).resolve().parents[2] / "bench" / "programs.py"
+
+
+def _load():
+    spec = importlib.util.spec_from_file_location("bench_programs", BENCH)
+    assert spec is not None and spec.loader is not None
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_generated_program_is_clean_and_mixed() -> None:
+    from er50hmi.program import MoveJ, MoveL, Wait, compile_program
+
+    bench = _load()
+    src = bench.program_10k()
+    assert src.count(";") == 10_000
+    result = compile_program(src)
+    assert result.ok and not result.warnings, result.render()[:2000]
+    kinds = {type(s) for s in result.program}  # type: ignore[union-attr]
+    assert {MoveJ, MoveL, Wait} <= kinds
+
+
+def test_compile_10k_within_target() -> None:
+    bench = _load()
+    # Best of two: the figure is about the compiler, not a busy neighbour.
+    runs = [bench.bench_compile_10k() for _ in range(2)]
+    best = min(r["compile_10k_statements_s"] for r in runs)
+    assert best <= bench.COMPILE_10K_TARGET_S, runs
+
+
+def test_bench_prints_one_json_object() -> None:
+    out = subprocess.run([sys.executable, str(BENCH)], capture_output=True, text=True,
+                         check=True, timeout=120).stdout
+    data = json.loads(out)
+    assert data["compile_10k_target_s"] == 2.0
+    assert isinstance(data["compile_10k_ok"], bool)
+    assert out.strip().count("\n") == 0

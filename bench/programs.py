@@ -65,7 +65,35 @@ def bench_compile_10k() -> dict[str, object]:
     }
 
 
-BENCHMARKS: list[Callable[[], dict[str, object]]] = [bench_compile_10k]
+PAPER_FAST_TARGET_S = 20.0
+
+
+def bench_paper_experiment_fast() -> dict[str, object]:
+    """Wall time of ``er50hmi run programs/paper_experiment.txt --fast`` (with the report)."""
+    import io
+    import tempfile
+    from pathlib import Path
+
+    from er50hmi.paths import example_programs_dir
+    from er50hmi.report.run import run_program
+
+    with tempfile.TemporaryDirectory() as tmp:
+        res = run_program(str(example_programs_dir() / "paper_experiment.txt"), fast=True,
+                          report_md=str(Path(tmp) / "report.md"), out=io.StringIO())
+    worst = max((p.error_mm for p in res.report.points), default=float("nan")) \
+        if res.report else float("nan")
+    return {
+        "paper_experiment_fast_wall_s": round(res.wall_s, 3),
+        "paper_experiment_robot_time_s": round(res.robot_s, 3),
+        "paper_experiment_fast_target_s": PAPER_FAST_TARGET_S,
+        "paper_experiment_fast_ok": bool(res.exit_code == 0
+                                         and res.wall_s <= PAPER_FAST_TARGET_S),
+        "paper_experiment_worst_point_error_mm": worst,
+    }
+
+
+BENCHMARKS: list[Callable[[], dict[str, object]]] = [bench_compile_10k,
+                                                     bench_paper_experiment_fast]
 
 
 def main() -> None:

@@ -140,12 +140,19 @@ def _build_worker(cfg: CellConfig, port: Any, realtime: tuple[bool, str],
 def motion_process_main(cfg: CellConfig, commands: Any, outbox: Any, shm_name: str,
                         ready: Any) -> None:
     """Entry point of the motion process (spawned)."""
+    import signal
+
     from er50hmi.motion import rt
 
+    # Ctrl-C in the terminal reaches the whole process group: the client decides
+    # (it sends Shutdown); a dead client is caught by the heartbeat.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     realtime = (False, "real-time scheduling not requested")
     if cfg.realtime:
-        realtime = rt.request_realtime(50)
+        granted, message = rt.request_realtime(50)
+        locked, lock_msg = rt.lock_memory()
         rt.set_timer_slack(1)
+        realtime = (granted, message + ("" if locked else f"; {lock_msg}"))
     # Python switches threads every 5 ms by default; the queue feeder thread
     # must never hold the interpreter that long against the cycle.
     sys.setswitchinterval(0.0002)
@@ -219,10 +226,16 @@ class Cell:
                                      args=(self.config, self._commands, self._outbox,
                                            self._shm_name, ready), daemon=True)
             self._proc.start()
-            if not ready.wait(30.0):
-                self._proc.kill()
-                self._proc.join(5)
-                raise ControllerLost("the motion process did not start within 30 s")
+            deadline = time.monotonic() + 30.0
+            while not ready.wait(0.05):
+                if not self._proc.is_alive() or time.monotonic() > deadline:
+                    code = self._proc.exitcode
+                    self._proc.kill()
+                    self._proc.join(5)
+                    self._started = False
+                    raise ControllerLost(
+                        "the motion process did not start" + (
+                            f" (exit code {code})" if code is not None else " within 30 s"))
             from er50hmi.motion.shm import SnapshotReader
 
             self._reader = SnapshotReader(self._shm_name)

@@ -246,6 +246,11 @@ class SetCompensation(Command):
 
 
 @dataclass(frozen=True)
+class ResetCycleStats(Command):
+    """Start the cycle statistics (lateness, overruns) afresh: a measurement window."""
+
+
+@dataclass(frozen=True)
 class Shutdown(Command):
     """End the worker: stops motion, disables the drives, leaves the cycle."""
 

@@ -75,7 +75,7 @@ def can_set_mode(s: Status, mode: OperatingMode) -> Verdict:
 
 def _ready_to_move(s: Status) -> Verdict | None:
     bad = _common(s)
-    if bad:
+    if bad is not None:
         return bad
     if not s.powered:
         return _no("the drives are not powered: switch the power on first")
@@ -89,7 +89,7 @@ def can_jog(s: Status, axis: int) -> Verdict:
     if not 1 <= axis <= 6:
         return _no(f"no axis {axis}: axes are 1 to 6")
     bad = _ready_to_move(s)
-    if bad:
+    if bad is not None:
         return bad
     if s.mode is not OperatingMode.MANUAL:
         return _no("jog is only allowed in MANUAL mode")
@@ -102,7 +102,7 @@ def can_jog(s: Status, axis: int) -> Verdict:
 
 def can_jog_cartesian(s: Status, axis: CartesianAxis) -> Verdict:
     bad = _ready_to_move(s)
-    if bad:
+    if bad is not None:
         return bad
     if s.mode is not OperatingMode.MANUAL:
         return _no("jog is only allowed in MANUAL mode")
@@ -116,7 +116,7 @@ def can_jog_cartesian(s: Status, axis: CartesianAxis) -> Verdict:
 def can_move(s: Status) -> Verdict:
     """MoveJ / MoveL / MoveC / Dwell (queued behind running motion)."""
     bad = _ready_to_move(s)
-    if bad:
+    if bad is not None:
         return bad
     if s.group_state not in (GroupState.STANDBY, GroupState.MOVING):
         return _no(f"motion is not allowed in {s.group_state.value}")
@@ -127,7 +127,7 @@ def can_move(s: Status) -> Verdict:
 
 def can_home(s: Status) -> Verdict:
     bad = _ready_to_move(s)
-    if bad:
+    if bad is not None:
         return bad
     if s.group_state is not GroupState.STANDBY:
         return _no(f"homing needs the group at standstill (it is {s.group_state.value})")
@@ -156,7 +156,7 @@ def can_pause(s: Status) -> Verdict:
 
 def can_resume(s: Status) -> Verdict:
     bad = _ready_to_move(s)
-    if bad:
+    if bad is not None:
         return bad
     if not s.paused:
         return _no("nothing is paused")

@@ -290,13 +290,19 @@ class CartesianJogMotion(Motion):
     """Cartesian jog: the target pose moves at the mode's speed along / about an
     axis of the selected frame; IK every cycle with least-change selection.
 
-    Stops (slowing first) with a message naming the cause when a joint would
-    exceed its speed or range, the configuration would change, or the robot
-    nears a singularity; never flips the wrist or jumps.
+    Each cycle the jog speed (and the ramp's acceleration) is limited so that
+    the joint rates it needs, through the Jacobian here and one braking
+    distance ahead, stay within 80 % of the joints' limits: near a singularity
+    the jog slows by itself. Inside the singularity stop band, or when the next
+    step would still exceed a joint speed, reach a joint range, change the
+    configuration or be unreachable, the jog brakes in joint space within the
+    joints' acceleration limits and stops with a message naming the cause. It
+    never flips the wrist or jumps.
     """
 
     kind = "JogCartesian"
     continuous = True
+    SHARE = 0.8
 
     def __init__(self, command_id: int, robot: Robot, axis: CartesianAxis, direction: int,
                  frame_rot: Sequence[Sequence[float]], tool_frame: bool, speed: float,
@@ -316,9 +322,10 @@ class CartesianJogMotion(Motion):
         self.speed = speed
         self.cap = manual_cap_mm_s
         if self.rotational:
-            self.ramp = VelocityRamp(dt_s, 0.0, CART_JOG_ROT_ACCEL, CART_JOG_ROT_JERK)
+            self.a_base, self.j_base = CART_JOG_ROT_ACCEL, CART_JOG_ROT_JERK
         else:
-            self.ramp = VelocityRamp(dt_s, 0.0, CART_JOG_ACCEL, CART_JOG_JERK)
+            self.a_base, self.j_base = CART_JOG_ACCEL, CART_JOG_JERK
+        self.ramp = VelocityRamp(dt_s, 0.0, self.a_base, self.j_base)
         self.ramp.set_target_velocity(speed)
         m = robot.forward_rows(q_start, tool)
         self.p = [m[0][3], m[1][3], m[2][3]]
@@ -327,8 +334,12 @@ class CartesianJogMotion(Motion):
         self.config = start.solution.config if start.ok and start.solution else None
         self.released = False
         self.stopping_cause = ""
-        self.scale = 1.0
         self.thr = robot.model.singularity
+        self.brake: EStopRamp | None = None
+        self._q_before: Joints = tuple(q_start)
+        model = robot.model
+        self._vmax = model.max_speed_deg_s
+        self._amax = model.max_accel_deg_s2
 
     def release(self) -> None:
         self.released = True
@@ -346,10 +357,7 @@ class CartesianJogMotion(Motion):
 
     def _axis_base(self) -> list[float]:
         d = self.dir_local
-        if self.tool_frame:
-            r = self.r
-        else:
-            r = self.frame_rot
+        r = self.r if self.tool_frame else self.frame_rot
         return [r[0][0] * d[0] + r[0][1] * d[1] + r[0][2] * d[2],
                 r[1][0] * d[0] + r[1][1] * d[1] + r[1][2] * d[2],
                 r[2][0] * d[0] + r[2][1] * d[1] + r[2][2] * d[2]]
@@ -364,6 +372,52 @@ class CartesianJogMotion(Motion):
         rot = _rodrigues(ax, math.radians(delta))
         nr = [[sum(rot[i][k] * r[k][j] for k in range(3)) for j in range(3)] for i in range(3)]
         return [nr[0] + [p[0]], nr[1] + [p[1]], nr[2] + [p[2]]]
+
+    def _signed_gain(self, q: Joints) -> tuple[float, ...] | None:
+        """deg/s of each joint per unit of jog speed (mm/s or deg/s) at q; None if singular."""
+        ax = self._axis_base()
+        twist = np.zeros(6)
+        if self.rotational:
+            twist[3:] = np.radians(ax)      # rad/s per deg/s, about an axis through the TCP
+        else:
+            twist[:3] = ax                  # mm/s per mm/s
+        try:
+            qdot = np.linalg.solve(self.robot.jacobian(q, self.tool), twist)
+        except np.linalg.LinAlgError:
+            return None
+        return tuple(np.degrees(qdot).tolist())
+
+    def _speed_window(self, q: Joints, w_old: Sequence[float], s_guess: float
+                      ) -> tuple[float, float, str]:
+        """The jog speeds s this cycle may take so that every joint stays within
+        SHARE of its speed limit and changes its speed by at most SHARE of its
+        acceleration limit: (lowest, highest, the joint that binds).
+
+        The gain is the mean of the tangents at both ends of the step (the chord
+        this cycle really takes): near a singularity it grows by a percent per
+        cycle, which the start tangent alone would miss."""
+        g0 = self._signed_gain(q)
+        if g0 is None:
+            return 1.0, 0.0, "the Jacobian is singular"
+        q_end = tuple(a + b * s_guess * self.dt for a, b in zip(q, g0, strict=True))
+        g1 = self._signed_gain(q_end)
+        if g1 is None:
+            return 1.0, 0.0, "the Jacobian is singular"
+        g = [(a + b) / 2.0 for a, b in zip(g0, g1, strict=True)]
+        lo, hi, why = 0.0, math.inf, ""
+        dt = self.dt
+        for i in range(6):
+            gi = g[i]
+            if abs(gi) < 1e-12:
+                continue
+            vmax = self.SHARE * self._vmax[i]
+            dv = self.SHARE * self._amax[i] * dt
+            a, b = sorted(((w_old[i] - dv) / gi, (w_old[i] + dv) / gi))
+            b = min(b, vmax / abs(gi))
+            if b < hi:
+                hi, why = b, f"J{i + 1}"
+            lo = max(lo, a)
+        return lo, hi, why
 
     def _singularity_scale(self, q: Joints) -> tuple[float, str]:
         sd = self.robot.singularity(q)
@@ -383,7 +437,24 @@ class CartesianJogMotion(Motion):
                     worst, cause = f, f"near the {name} singularity: {hint}"
         return worst, cause
 
+    def _start_brake(self, q_prev: Joints, cause: str) -> Joints:
+        """Brake in joint space from the current joint speeds, within their limits."""
+        v = [(a - b) / self.dt for a, b in zip(q_prev, self._q_before, strict=True)]
+        self._stop_for(cause)
+        self.brake = EStopRamp(self.robot, q_prev, v, self.dt, share=self.SHARE)
+        return self.brake.step()
+
     def step(self, q_prev: Joints) -> Joints:
+        q_out = self._step(q_prev)
+        self._q_before = q_prev
+        return q_out
+
+    def _step(self, q_prev: Joints) -> Joints:
+        if self.brake is not None:
+            q = self.brake.step()
+            if self.brake.standstill:
+                self.done = True
+            return q
         robot = self.robot
         ramp = self.ramp
         if not self.released and not self.stopping_cause:
@@ -393,10 +464,26 @@ class CartesianJogMotion(Motion):
             else:
                 if cause:
                     self.warning = f"slowing {cause}"
-                ramp.set_target_velocity(self.speed * min(1.0, 0.1 + f))
+                ramp.set_target_velocity(self.speed * min(1.0, 0.1 + f) if cause
+                                         else self.speed)
         prev_s = ramp.position
-        s = ramp.step()
-        delta = s - prev_s
+        ramp.step()
+        # The joint-space window this cycle: near a singularity the joints, not
+        # the Cartesian ramp, decide how fast the jog may go.
+        w_old = [(a - b) / self.dt for a, b in zip(q_prev, self._q_before, strict=True)]
+        lo, hi, joint = self._speed_window(q_prev, w_old, ramp.velocity)
+        v = ramp.velocity
+        if lo > hi + 1e-12:
+            return self._start_brake(q_prev, f"jog stopped near a singularity: {joint} would "
+                                             "exceed its acceleration limit")
+        if v > hi or v < lo:
+            v = min(hi, max(lo, v))
+            ramp.override_state(prev_s + v * self.dt, v)
+            if not self.stopping_cause and not self.released and hi < 0.05 * self.speed:
+                self._stop_for(f"jog stopped: {joint} speed limit reached "
+                               "(near a singularity)")
+        s_now = ramp.position
+        delta = s_now - prev_s
         if abs(delta) < 1e-15:
             if (self.released or self.stopping_cause) and ramp.standstill:
                 self.done = True
@@ -415,22 +502,16 @@ class CartesianJogMotion(Motion):
                 m = robot.model
                 for i in range(6):
                     rate = abs(q_new[i] - q_prev[i]) / self.dt
-                    if rate > m.max_speed_deg_s[i] * 0.9:
+                    if rate > m.max_speed_deg_s[i] * 0.95:
                         cause = (f"jog stopped: J{i + 1} would exceed its speed limit "
-                                 f"({rate:.0f} > {m.max_speed_deg_s[i]:g} deg/s)")
+                                 f"({rate:.0f} deg/s > 95 % of {m.max_speed_deg_s[i]:g} deg/s)")
                         break
                     margin = 0.5 + abs(q_new[i] - q_prev[i]) * 20
                     if q_new[i] > m.max_deg[i] - margin or q_new[i] < m.min_deg[i] + margin:
                         cause = f"jog stopped: J{i + 1} at its range limit"
                         break
         if cause or q_new is None:
-            # Hold where we are: no jump, no flip. The ramp is cut to zero.
-            self._stop_for(cause)
-            ramp.override_state(prev_s, 0.0)
-            self.done = True
-            return q_prev
-        if self.cap is not None and not self.rotational:
-            pass  # the linear speed table already respects the cap
+            return self._start_brake(q_prev, cause)
         self.p = [pose[0][3], pose[1][3], pose[2][3]]
         self.r = [row[:3] for row in pose]
         if (self.released or self.stopping_cause) and ramp.standstill:
@@ -439,6 +520,8 @@ class CartesianJogMotion(Motion):
 
     @property
     def standstill(self) -> bool:
+        if self.brake is not None:
+            return self.brake.standstill
         return self.ramp.standstill
 
 
@@ -455,11 +538,12 @@ class EStopRamp:
     """Category 1 stop: every joint decelerates at its max acceleration
     (the jerk limit may be ignored), independently, to standstill."""
 
-    def __init__(self, robot: Robot, q: Joints, v: Sequence[float], dt_s: float) -> None:
+    def __init__(self, robot: Robot, q: Joints, v: Sequence[float], dt_s: float,
+                 share: float = 1.0) -> None:
         self.q = list(q)
         self.v = list(v)
         self.dt = dt_s
-        self.a = robot.model.max_accel_deg_s2
+        self.a = tuple(a * share for a in robot.model.max_accel_deg_s2)
         self.lo, self.hi = robot.model.min_deg, robot.model.max_deg
 
     def step(self) -> Joints:

@@ -265,7 +265,7 @@ def check_path(robot: Robot, path: CartesianPath, q_start_deg: Sequence[float],
             return stop.value
 
 
-YIELD_EVERY = 8
+YIELD_EVERY = 2
 
 
 def iter_check_path(robot: Robot, path: CartesianPath, q_start_deg: Sequence[float],

@@ -70,12 +70,15 @@ class CartesianPlan:
     speed_mm_s: float
 
 
-def _flange_and_tcp_rate(ctx: PlanContext, qs: Sequence[Sequence[float]], du: float) -> float:
+def _flange_and_tcp_rate(ctx: PlanContext, qs: Sequence[Sequence[float]], du: float
+                         ) -> Generator[None, None, float]:
     """Max over samples of |dp/du| (mm per unit u) at the TCP and at the flange."""
     robot, tool = ctx.robot, ctx.tool
     worst = 0.0
     prev_f = prev_t = None
-    for q in qs:
+    for k, q in enumerate(qs):
+        if k % 4 == 3:
+            yield
         mf = robot.forward_rows(q)
         pf = (mf[0][3], mf[1][3], mf[2][3])
         if tool is not None:
@@ -146,8 +149,7 @@ def plan_movej(ctx: PlanContext, q0: Sequence[float], q1: Sequence[float],
         n = MOVEJ_SAMPLES
         qs = [tuple(a + (b - a) * k / n for a, b in zip(q0t, q1t, strict=True))
               for k in range(n + 1)]
-        rate = _flange_and_tcp_rate(ctx, qs, 1.0 / n)
-        yield
+        rate = yield from _flange_and_tcp_rate(ctx, qs, 1.0 / n)
         if rate > 1e-9 and ctx.manual_cap_mm_s / rate < v_u:
             v_u, why = ctx.manual_cap_mm_s / rate, "MANUAL reduced speed (250 mm/s)"
     return JointPlan(q0t, q1t, ULimits(v_u, a_u, j_u, why))
@@ -196,8 +198,7 @@ def plan_cartesian(ctx: PlanContext, path: CartesianPath, q0: Sequence[float],
     yield
     lim = _joint_limits(ctx, qs, du, v_u, a_u, j_u, why)
     if ctx.manual:
-        rate = _flange_and_tcp_rate(ctx, qs, du)
-        yield
+        rate = yield from _flange_and_tcp_rate(ctx, qs, du)
         if rate > 1e-9 and ctx.manual_cap_mm_s / rate < lim.v:
             lim = ULimits(ctx.manual_cap_mm_s / rate, lim.a, lim.j,
                           "MANUAL reduced speed (250 mm/s)")

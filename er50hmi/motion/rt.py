@@ -111,6 +111,29 @@ def clock_nanosleep_available() -> bool:
     return _clock_nanosleep is not None
 
 
+# Histogram bins: 1 µs wide below 1 ms, 10 µs wide up to 20 ms, then one overflow bin.
+_FINE_US = 1000
+_COARSE_US = 20000
+_NBINS = _FINE_US + (_COARSE_US - _FINE_US) // 10 + 1
+
+
+def _bin(x_s: float) -> int:
+    us = x_s * 1e6
+    if us < _FINE_US:
+        return int(us) if us > 0.0 else 0
+    if us < _COARSE_US:
+        return _FINE_US + int((us - _FINE_US) / 10.0)
+    return _NBINS - 1
+
+
+def _bin_upper_us(k: int) -> float:
+    if k < _FINE_US:
+        return float(k + 1)
+    if k < _NBINS - 1:
+        return float(_FINE_US + (k - _FINE_US + 1) * 10)
+    return math.inf
+
+
 class CycleStats:
     """Lateness and work-duration record of a periodic cycle.
 
@@ -128,6 +151,8 @@ class CycleStats:
         self.period_s = float(period_s)
         self.capacity = capacity
         self._lateness = array("d", bytes(8 * capacity))
+        self._hist_lat = array("q", bytes(8 * _NBINS))
+        self._hist_exec = array("q", bytes(8 * _NBINS))
         self._exec = array("d", bytes(8 * capacity))
         self._lat_i = 0
         self._exec_i = 0
@@ -140,6 +165,7 @@ class CycleStats:
 
     def record(self, lateness_s: float) -> None:
         """Record one wake-up's lateness (seconds after its deadline)."""
+        self._hist_lat[_bin(lateness_s)] += 1
         i = self._lat_i
         self._lateness[i] = lateness_s
         i += 1
@@ -150,6 +176,7 @@ class CycleStats:
 
     def record_exec(self, exec_s: float) -> None:
         """Record how long one cycle's work took (wake-up to next wait)."""
+        self._hist_exec[_bin(exec_s)] += 1
         i = self._exec_i
         self._exec[i] = exec_s
         i += 1
@@ -157,6 +184,44 @@ class CycleStats:
         self.exec_samples += 1
         if exec_s > self.exec_max_s:
             self.exec_max_s = exec_s
+
+    def summary(self) -> dict[str, float | int | None]:
+        """Like :meth:`snapshot`, but cheap enough for the cycle (tens of µs): the
+        percentiles come from fixed-bin histograms (1 µs bins below 1 ms, 10 µs
+        bins to 20 ms) over every cycle since the start or the last :meth:`reset`,
+        reported as the upper edge of the bin."""
+        import numpy as np
+
+        def pct(hist: array, p: float) -> float | None:
+            counts = np.frombuffer(hist, dtype=np.int64)
+            total = int(counts.sum())
+            if total == 0:
+                return None
+            k = int(np.searchsorted(np.cumsum(counts), math.ceil(p * total / 100)))
+            return _bin_upper_us(k)
+
+        return {
+            "period_us": self.period_s * 1e6,
+            "lateness_p50_us": pct(self._hist_lat, 50),
+            "lateness_p99_us": pct(self._hist_lat, 99),
+            "lateness_max_us": self.lateness_max_s * 1e6 if self.cycles else None,
+            "exec_p50_us": pct(self._hist_exec, 50),
+            "exec_p99_us": pct(self._hist_exec, 99),
+            "exec_max_us": self.exec_max_s * 1e6 if self.exec_samples else None,
+            "overruns": self.overruns,
+            "skipped": self.skipped,
+            "cycles": self.cycles,
+            "samples": self.cycles,
+        }
+
+    def reset(self) -> None:
+        """Start the statistics afresh (e.g. after setup, for a measurement window)."""
+        for hist in (self._hist_lat, self._hist_exec):
+            for k in range(len(hist)):
+                hist[k] = 0
+        self._lat_i = self._exec_i = 0
+        self.cycles = self.exec_samples = self.overruns = self.skipped = 0
+        self.lateness_max_s = self.exec_max_s = 0.0
 
     def note_overrun(self, skipped_deadlines: int) -> None:
         """Count one overrun that made the ticker skip ``skipped_deadlines`` deadlines."""

@@ -77,6 +77,7 @@ class CycleInfo:
     lateness_max_us: float = 0.0
     exec_p99_us: float = 0.0
     overruns: int = 0
+    skipped: int = 0              # deadlines lost to overruns
     cycles: int = 0
     realtime: bool = False
     realtime_message: str = ""

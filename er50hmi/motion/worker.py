@@ -76,6 +76,8 @@ from er50hmi.motion.status import (
 Joints = tuple[float, ...]
 
 POWER_TIMEOUT_S = 2.0
+# After an emergency stop ramp: the longest wait for the servos to settle.
+ESTOP_SETTLE_S = 0.2
 RESET_TIMEOUT_S = 2.0
 HEARTBEAT_TIMEOUT_S = 0.5
 # Safety monitors allow this much above a limit before they stop the robot.
@@ -150,6 +152,7 @@ class MotionWorker(threading.Thread):
         self.error = ""
         self.estop: EStopRamp | None = None
         self.estop_latched = False
+        self.disable_after: float | None = None
         self.stop_held = False
         self.paused = False
         # frames
@@ -171,7 +174,7 @@ class MotionWorker(threading.Thread):
         self.parent_pid = os.getppid()
         self.power_pending: tuple[int, bool, float] | None = None
         self.reset_pending: tuple[int, float] | None = None
-        self.stop_reply: list[int] = []
+        self.stop_reply: list[tuple[int, str]] = []
         self.pause_reply: list[int] = []
         self.warnings: tuple[str, ...] = ()
         self.recorder = Recorder(lambda q: robot.poses_batch(q, self.tool))
@@ -323,7 +326,8 @@ class MotionWorker(threading.Thread):
     def _idle(self) -> bool:
         """Simulated time only: nothing moves, nothing waits on time."""
         return (self.motion is None and not self.queue and not self.planning
-                and self.estop is None and self.power_pending is None
+                and self.estop is None and self.disable_after is None
+                and self.power_pending is None
                 and self.reset_pending is None and not self.stop_reply
                 and not self.pause_reply and self.shutdown_pending is None
                 and all(v == 0.0 for v in self.cmd_v)
@@ -409,8 +413,9 @@ class MotionWorker(threading.Thread):
         v = guards.can_reset(self._build_status())
         if not v:
             return self._reject(cmd, v)
-        if self.estop is not None and not self.estop.standstill:
-            return self._reject(cmd, "the emergency stop ramp is still running")
+        if self.estop is not None or self.disable_after is not None:
+            return self._reject(cmd, "the emergency stop is still braking: reset when the "
+                                     "robot stands still and the drives are off")
         self._reply(cmd, ReplyKind.ACCEPTED)
         self.reset_pending = (cmd.id, self.t + RESET_TIMEOUT_S)
 
@@ -447,8 +452,10 @@ class MotionWorker(threading.Thread):
         frame = Frame(name, cmd.kind, tuple(float(v) for v in cmd.pose),  # type: ignore[arg-type]
                       self.robot.convention)
         if cmd.kind == "tool":
-            if self.group is GroupState.MOVING and name == self.tool_name:
-                return self._reject(cmd, "the active tool cannot change while moving")
+            if name == self.tool_name:
+                if self.motion is not None or self.queue or self.planning:
+                    return self._reject(cmd, "the active tool cannot change while moving")
+                self._tool_changing()
             self.tools[name] = frame.matrix
         elif cmd.kind == "user":
             self.user_frames[name] = frame
@@ -470,8 +477,15 @@ class MotionWorker(threading.Thread):
             return self._reject(cmd, f"no tool {cmd.name!r} (known: {', '.join(self.tools)})")
         if self.motion is not None or self.queue or self.planning:
             return self._reject(cmd, "the tool can only change at standstill with no motion queued")
+        self._tool_changing()
         self.tool_name = cmd.name
         self._reply(cmd, ReplyKind.DONE)
+
+    def _tool_changing(self) -> None:
+        """Before the TCP changes meaning: rows so far keep their tool, the speed
+        monitor starts afresh (the TCP 'moves' by the tool change, the robot does not)."""
+        self.recorder.flush()
+        self.prev_cmd_tcp = self.prev_cmd_flange = None
 
     def _on_JogJoint(self, cmd: c.JogJoint) -> None:
         v = guards.can_jog(self._build_status(), cmd.axis)
@@ -576,7 +590,7 @@ class MotionWorker(threading.Thread):
         self.stop_held = True
         self._group_event(MotionEvent.STOP)
         self._abort_all("aborted by MC_Stop", keep_active=True)
-        self.stop_reply.append(cmd.id)
+        self.stop_reply.append((cmd.id, cmd.type_name))
 
     def _on_ReleaseStop(self, cmd: c.ReleaseStop) -> None:
         if not self.stop_held:
@@ -609,7 +623,7 @@ class MotionWorker(threading.Thread):
     def _on_Abort(self, cmd: c.Abort) -> None:
         self._reply(cmd, ReplyKind.ACCEPTED)
         self._abort_all("aborted", keep_active=True)
-        self.stop_reply.append(cmd.id)
+        self.stop_reply.append((cmd.id, cmd.type_name))
 
     def _on_EmergencyStop(self, cmd: c.EmergencyStop) -> None:
         self._emergency_stop("emergency stop")
@@ -652,6 +666,10 @@ class MotionWorker(threading.Thread):
         self.compensation = bool(cmd.enabled)
         self._read_feedback()
         self.cmd_q = self.act_q
+        self._reply(cmd, ReplyKind.DONE)
+
+    def _on_ResetCycleStats(self, cmd: c.ResetCycleStats) -> None:
+        self.stats.reset()
         self._reply(cmd, ReplyKind.DONE)
 
     def _on_Shutdown(self, cmd: c.Shutdown) -> None:
@@ -844,8 +862,17 @@ class MotionWorker(threading.Thread):
             if self.estop.standstill:
                 self.estop = None
                 if self.estop_latched:
-                    self.wish = Wish.DISABLED
+                    # Category 1: disable once the servos have caught up with the
+                    # stopped setpoint, so the axes do not jump back to a lagging
+                    # actual position.
+                    self.disable_after = self.t + ESTOP_SETTLE_S
             return q
+        if self.disable_after is not None:
+            settled = max(abs(a - b) for a, b in zip(self.act_q, q_prev, strict=True))
+            if settled < 1e-4 or self.t >= self.disable_after or not self.powered:
+                self.disable_after = None
+                self.wish = Wish.DISABLED
+            return q_prev
         if not self.powered:
             return self.act_q
         m = self.motion
@@ -883,8 +910,8 @@ class MotionWorker(threading.Thread):
         m = self.motion
         still = m is None or m.standstill
         if still and self.stop_reply:
-            for sid in self.stop_reply:
-                self._emit(Reply(sid, ReplyKind.DONE, "", "Stop"))
+            for sid, name in self.stop_reply:
+                self._emit(Reply(sid, ReplyKind.DONE, "", name))
             self.stop_reply.clear()
         if still and self.pause_reply:
             for pid in self.pause_reply:
@@ -898,6 +925,7 @@ class MotionWorker(threading.Thread):
         """Last line of defence: ranges, joint speeds, the MANUAL speed cap."""
         model = self.robot.model
         if not self.powered:
+            self.prev_cmd_tcp = self.prev_cmd_flange = None
             return q
         lo, hi = model.min_deg, model.max_deg
         for i in range(6):
@@ -950,10 +978,10 @@ class MotionWorker(threading.Thread):
             if budget_end_ns is not None and time.monotonic_ns() >= budget_end_ns:
                 return
             p = self.planning[0]
-            if p.gen is None:
-                p.q_start = self._plan_start()
-                p.gen = self._make_plan(p.cmd, p.q_start)
             try:
+                if p.gen is None:
+                    p.q_start = self._plan_start()
+                    p.gen = self._make_plan(p.cmd, p.q_start)
                 next(p.gen)
             except StopIteration as stop:
                 self.planning.popleft()
@@ -1066,11 +1094,11 @@ class MotionWorker(threading.Thread):
         m = self.motion
         if m is not None and m.warning:
             warnings.append(m.warning)
-        # Sorting the lateness ring costs ~0.5 ms: a few times a second is plenty,
-        # and on simulated time there is no lateness to report.
+        # Histogram percentiles (tens of µs) a few times a second; on simulated
+        # time there is no lateness to report.
         snap = None
         if not self.cfg.sim_time and (self.cycles % 200 == 0 or not self.latest.cycle.cycles):
-            snap = self.stats.snapshot()
+            snap = self.stats.summary()
         elif self.cfg.sim_time:
             cycle = replace(self.latest.cycle, cycles=self.cycles, sim_time=True,
                             period_us=self.dt * 1e6)
@@ -1082,7 +1110,8 @@ class MotionWorker(threading.Thread):
                 lateness_p99_us=float(snap["lateness_p99_us"] or 0.0),
                 lateness_max_us=float(snap["lateness_max_us"] or 0.0),
                 exec_p99_us=float(snap["exec_p99_us"] or 0.0),
-                overruns=int(snap["overruns"] or 0), cycles=self.cycles,
+                overruns=int(snap["overruns"] or 0), skipped=int(snap["skipped"] or 0),
+                cycles=int(snap["cycles"] or 0),
                 realtime=self.cfg.realtime[0], realtime_message=self.cfg.realtime[1],
                 sim_time=self.cfg.sim_time)
         active = m.kind if m is not None else ("EStop" if self.estop is not None else "")

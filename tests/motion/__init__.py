@@ -1,0 +1,1 @@
+"""Tests of er50hmi.motion (a package so that tests can share helpers)."""

@@ -29,27 +29,18 @@ During the window the robot moves almost all the time, from joints
 
 What the figures cover
 ----------------------
-The worker's ``rt.CycleStats`` keeps the lateness of the last 10,000 cycles
-only (20 s at 2 ms, 10 s at 1 ms); ``Status.cycle`` is refreshed every few
-hundred cycles (200 at the time of writing). The bench samples it every
-``SAMPLE_EVERY_S`` of the window and at its end, so the rings of consecutive
-samples overlap and together cover the whole window (the first ring also
-holds up to one ring of cycles from before the window: process start and
-power-on, a few hundred cycles, already under the GUI load). From those samples:
+At the start of the window the bench sends ``ResetCycleStats``; from then on
+the worker's ``rt.CycleStats`` histograms (1 µs bins below 1 ms) hold every
+cycle of the window, and the last status of the window gives:
 
-- ``*_lateness_p50_us``: median over the samples of each ring's p50;
-- ``*_lateness_p99_us``: the largest ring p99 (an upper bound of the window's
-  p99, since the rings cover all its cycles); ``*_lateness_p99_us_last`` is the
-  last ring's own p99;
-- ``*_lateness_max_us``: the worker's cumulative maximum, i.e. the whole life
-  of the motion process including setup; ``*_lateness_max_us_pre_window`` is
-  the same maximum when the window started (if equal, the max may come from
-  setup);
-- ``*_overruns``, ``*_cycles``: differences of the cumulative counters between
-  the first status of the window and the last (granularity: the refresh).
-  ``Ticker`` counts an overrun when it wakes more than one whole period after
-  a deadline (a deadline skipped); a cycle that is merely late is in the
-  lateness figures only. ``*_overrun_pct`` = overruns / cycles.
+- ``*_lateness_p50_us`` / ``*_lateness_p99_us``: wake-up lateness percentiles
+  over all cycles of the window (upper edge of the 1 µs bin);
+- ``*_lateness_max_us``: the largest lateness of the window;
+- ``*_overruns``: overruns in the window (``Ticker`` counts one when it wakes
+  more than a whole period after a deadline, i.e. a deadline was skipped);
+  ``*_skipped`` the deadlines lost; ``*_overrun_pct`` = overruns / cycles.
+  The status is refreshed every 200 cycles, so the last few hundred
+  milliseconds of the window may be missing from the figures.
 - ``*_worker_cpu_share_pct``: CPU time (user + system, all threads) of the
   motion process over the window's wall time, from ``/proc/<pid>/stat``;
   ``*_worker_thread_cpu_share_pct`` the busiest thread (the cycle thread).
@@ -97,7 +88,6 @@ MOVE_SPEED_MM_S = 500.0
 JOG_LEG_S = 1.2
 IN_FLIGHT = 2
 POLL_S = 0.02
-SAMPLE_EVERY_S = 5.0
 TARGET_P99_US = 200.0
 TARGET_OVERRUN_PCT_1MS = 0.1
 GUI_SCRIPT = Path(__file__).resolve().parent / "_busy_gui.py"
@@ -337,10 +327,6 @@ class _Replies:
 class _Run:
     def __init__(self, cell: Any) -> None:
         self.cell = cell
-        self.samples: list[Any] = []   # CycleInfo every SAMPLE_EVERY_S of the window
-        # The first sample comes one interval into the window: a ring read at
-        # the start would hold only setup cycles.
-        self.next_sample = time.monotonic() + SAMPLE_EVERY_S
         self.polls = 0
         self.moving_polls = 0
         self.errors: list[str] = []
@@ -354,10 +340,6 @@ class _Run:
         self.polls += 1
         if st.moving:
             self.moving_polls += 1
-        now = time.monotonic()
-        if now >= self.next_sample:
-            self.samples.append(st.cycle)
-            self.next_sample = now + SAMPLE_EVERY_S
         for ev in self.cell.events():
             if ev.code == "lease":
                 self.counts["lease_drops"] += 1
@@ -496,7 +478,10 @@ def run_window(period_s: float, realtime: bool, window_s: float) -> dict[str, An
         run = _Run(cell)
         poses = _loop_poses(load_robot())
 
-        st0 = cell.wait_until(lambda s: s.cycle.cycles > 0, timeout_s=5.0) or cell.status()
+        cell.wait_until(lambda s: s.cycle.cycles > 0, timeout_s=5.0)
+        r = cell.call(c.ResetCycleStats(), timeout_s=5.0)
+        if r.kind is not ReplyKind.DONE:
+            raise RuntimeError(f"ResetCycleStats {r.kind.value}: {r.reason}")
         t_start = time.monotonic()
         cpu0 = _cpu_s(f"/proc/{pid}/stat")
         thr0 = _threads_cpu_s(pid)
@@ -504,7 +489,6 @@ def run_window(period_s: float, realtime: bool, window_s: float) -> dict[str, An
         run.auto_phase(t_start + window_s / 2.0, poses)
         run.jog_phase(t_start + window_s)
         st1 = run.poll()
-        run.samples.append(st1.cycle)
         wall = time.monotonic() - t_start
         cpu1 = _cpu_s(f"/proc/{pid}/stat")
         thr1 = _threads_cpu_s(pid)
@@ -516,24 +500,21 @@ def run_window(period_s: float, realtime: bool, window_s: float) -> dict[str, An
                 _CELLS.remove(cell)
         gui_stats = gui.stop()
 
-    ci0, ci1 = st0.cycle, st1.cycle
-    rings = [s for s in run.samples if s.cycles > 0]
-    cycles = ci1.cycles - ci0.cycles
-    overruns = ci1.overruns - ci0.overruns
+    ci1 = st1.cycle
+    cycles = ci1.cycles
+    overruns = ci1.overruns
     out.update({
         f"{tag}_granted": ci1.realtime,
         f"{tag}_realtime_message": ci1.realtime_message,
-        f"{tag}_lateness_p50_us": round(statistics.median(s.lateness_p50_us for s in rings), 1),
-        f"{tag}_lateness_p99_us": round(max(s.lateness_p99_us for s in rings), 1),
-        f"{tag}_lateness_p99_us_last": round(ci1.lateness_p99_us, 1),
+        f"{tag}_lateness_p50_us": round(ci1.lateness_p50_us, 1),
+        f"{tag}_lateness_p99_us": round(ci1.lateness_p99_us, 1),
         f"{tag}_lateness_max_us": round(ci1.lateness_max_us, 1),
-        f"{tag}_lateness_max_us_pre_window": round(ci0.lateness_max_us, 1),
-        f"{tag}_exec_p99_us": round(max(s.exec_p99_us for s in rings), 1),
+        f"{tag}_exec_p99_us": round(ci1.exec_p99_us, 1),
         f"{tag}_overruns": overruns,
+        f"{tag}_skipped": ci1.skipped,
         f"{tag}_overrun_pct": round(100.0 * overruns / cycles, 4) if cycles else None,
         f"{tag}_cycles": cycles,
         f"{tag}_cycles_expected": round(wall / period_s),
-        f"{tag}_stat_rings": len(rings),
         f"{tag}_window_s": round(wall, 2),
         f"{tag}_motion_active_pct": round(100.0 * run.moving_polls / max(1, run.polls), 1),
         f"{tag}_movel_done": run.counts["movel"],

@@ -1,7 +1,8 @@
 """The one entry point: ``er50hmi`` (GUI by default) and its headless commands.
 
 Sub-commands: ``kin`` (forward/inverse kinematics), ``check`` (compile
-programs), ``run`` (run a program on the simulated cell). Each command's
+programs), ``run`` (run a program on the simulated cell), ``programs`` (the
+programs folder) and ``points`` (teach points of a program file). Each command's
 module is imported only when that command runs, so a headless command never
 loads Qt.
 """
@@ -63,6 +64,10 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--plot", metavar="PNG", help="write a 3D plot of the TCP path")
     run.add_argument("--period-ms", type=_period, default=2.0, metavar="MS",
                      help="cycle period, 1..8 ms (default 2)")
+
+    from er50hmi.program.cli_files import add_parsers
+
+    add_parsers(sub, _finite)
     return p
 
 
@@ -156,6 +161,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         from er50hmi.program import check_files
 
         return check_files(args.files)
+    if args.command == "programs":
+        from er50hmi.program.cli_files import programs_main
+
+        return programs_main(args)
+    if args.command == "points":
+        from er50hmi.program.cli_files import points_main
+
+        return points_main(args, robot_file=args.robot)
     if args.command == "run":
         from er50hmi.report.run import run_program
 

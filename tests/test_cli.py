@@ -118,3 +118,42 @@ def test_reference_experiment_meets_its_targets(tmp_path: Path) -> None:
     dt = np.diff(data[:, 0])
     assert np.allclose(dt, 0.002, atol=1e-9)  # one row per cycle, none lost
     assert data[-1, 0] > 340.0  # the 348 s of motion at 5 mm/s (plus the approach)
+
+
+def test_programs_folder_commands(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    folder = tmp_path / "programs"
+    assert main(["programs", "--dir", str(folder), "list"]) == 0
+    assert "paper_experiment.txt" in capsys.readouterr().out  # seeded with the examples
+    assert main(["programs", "--dir", str(folder), "new", "cell"]) == 0
+    assert (folder / "cell.txt").exists()
+    assert main(["programs", "--dir", str(folder), "copy", "cell", "cell2"]) == 0
+    assert main(["programs", "--dir", str(folder), "rename", "cell2", "cell3"]) == 0
+    assert (folder / "cell3.txt").exists() and not (folder / "cell2.txt").exists()
+    assert main(["programs", "--dir", str(folder), "delete", "cell3"]) == 0
+    assert not (folder / "cell3.txt").exists()
+    capsys.readouterr()
+    assert main(["programs", "--dir", str(folder), "rename", "cell", "../evil"]) == 1
+    assert "path separator" in capsys.readouterr().err
+    assert (folder / "cell.txt").exists()
+
+
+def test_points_commands_teach_from_joints(tmp_path: Path,
+                                           capsys: pytest.CaptureFixture[str]) -> None:
+    prog = tmp_path / "cell.txt"
+    prog.write_text("// a cell\n", encoding="utf-8")
+    assert main(["points", str(prog), "add", "--joints", "0", "0", "90", "0", "30", "0"]) == 0
+    assert main(["points", str(prog), "add", "--name", "Pick",
+                 "--joints", "10", "0", "90", "0", "30", "0"]) == 0
+    with prog.open("a", encoding="utf-8") as f:
+        f.write("MoveJ P0, 10;\nMoveL Pick, 50;\n")
+    capsys.readouterr()
+    assert main(["points", str(prog), "list"]) == 0
+    listed = capsys.readouterr().out
+    assert "P0 (line 2)" in listed and "Pick (line 3)" in listed
+    assert main(["points", str(prog), "delete", "Pick"]) == 1
+    assert "still used at line 5" in capsys.readouterr().err
+    assert main(["points", str(prog), "rename", "Pick", "Place"]) == 0
+    assert "MoveL Place, 50;" in prog.read_text(encoding="utf-8")
+    assert main(["points", str(prog), "add", "--joints", "0", "80", "0", "0", "0", "0"]) == 1
+    assert "J2" in capsys.readouterr().err
+    assert main(["check", str(prog)]) == 0

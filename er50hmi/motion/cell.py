@@ -59,11 +59,11 @@ class ControllerLost(RuntimeError):
 
 
 # ---- worker-side ports -------------------------------------------------------------
-class _ThreadPort:
-    def __init__(self) -> None:
-        self.commands: queue.Queue[c.Command] = queue.Queue()
-        self.outbox: queue.Queue[Reply | Event] = queue.Queue()
-        self.latest = Status()
+class _QueuePort:
+    """Commands from a queue (``queue.Queue`` or ``multiprocessing.Queue``)."""
+
+    commands: Any
+    outbox: Any
 
     def poll(self) -> list[c.Command]:
         out = []
@@ -84,35 +84,24 @@ class _ThreadPort:
     def emit(self, item: Reply | Event) -> None:
         self.outbox.put(item)
 
+
+class _ThreadPort(_QueuePort):
+    def __init__(self) -> None:
+        self.commands: queue.Queue[c.Command] = queue.Queue()
+        self.outbox: queue.Queue[Reply | Event] = queue.Queue()
+        self.latest = Status()
+
     def publish(self, status: Status) -> None:
         self.latest = status  # one reference swap: readers see old or new, never torn
 
 
-class _ProcessPort:
+class _ProcessPort(_QueuePort):
     def __init__(self, commands: Any, outbox: Any, shm_name: str) -> None:
         from er50hmi.motion.shm import SnapshotWriter
 
         self.commands = commands
         self.outbox = outbox
         self.writer = SnapshotWriter(shm_name, STATUS_CAPACITY)
-
-    def poll(self) -> list[c.Command]:
-        out = []
-        while True:
-            try:
-                out.append(self.commands.get_nowait())
-            except queue.Empty:
-                return out
-
-    def wait(self, timeout_s: float) -> list[c.Command]:
-        try:
-            first = self.commands.get(timeout=timeout_s)
-        except queue.Empty:
-            return []
-        return [first, *self.poll()]
-
-    def emit(self, item: Reply | Event) -> None:
-        self.outbox.put(item)
 
     def publish(self, status: Status) -> None:
         self.writer.publish_obj(status)

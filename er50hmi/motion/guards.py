@@ -84,33 +84,31 @@ def _ready_to_move(s: Status) -> Verdict | None:
     return None
 
 
+def _can_start_jog(s: Status) -> Verdict:
+    bad = _ready_to_move(s)
+    if bad is not None:
+        return bad
+    if s.mode is not OperatingMode.MANUAL:
+        return _no("jog is only allowed in MANUAL mode")
+    if s.group_state is not GroupState.STANDBY:
+        return _no(f"jog needs the group at standstill (it is {s.group_state.value})")
+    if s.queued:
+        return _no("motion is queued: let it finish or stop it before jogging")
+    return OK
+
+
 def can_jog(s: Status, axis: int) -> Verdict:
     """Joint jog of axis 1..6."""
     if not 1 <= axis <= 6:
         return _no(f"no axis {axis}: axes are 1 to 6")
-    bad = _ready_to_move(s)
-    if bad is not None:
-        return bad
-    if s.mode is not OperatingMode.MANUAL:
-        return _no("jog is only allowed in MANUAL mode")
-    if s.group_state is not GroupState.STANDBY:
-        return _no(f"jog needs the group at standstill (it is {s.group_state.value})")
-    if s.queued:
-        return _no("motion is queued: let it finish or stop it before jogging")
-    return OK
+    return _can_start_jog(s)
 
 
 def can_jog_cartesian(s: Status, axis: CartesianAxis) -> Verdict:
-    bad = _ready_to_move(s)
-    if bad is not None:
-        return bad
-    if s.mode is not OperatingMode.MANUAL:
-        return _no("jog is only allowed in MANUAL mode")
-    if s.group_state is not GroupState.STANDBY:
-        return _no(f"jog needs the group at standstill (it is {s.group_state.value})")
-    if s.queued:
-        return _no("motion is queued: let it finish or stop it before jogging")
-    return OK
+    """Cartesian jog along / about ``axis`` of the selected frame."""
+    if not isinstance(axis, CartesianAxis):
+        return _no(f"no Cartesian axis {axis!r}: use X, Y, Z, A, B or C")
+    return _can_start_jog(s)
 
 
 def can_move(s: Status) -> Verdict:

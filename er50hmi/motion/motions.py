@@ -76,7 +76,33 @@ class Motion:
         return None
 
 
-class JointLineMotion(Motion):
+class PathMotion(Motion):
+    """A planned motion timed by a :class:`PathProfile` on its path parameter u:
+    pause, resume and override act on u alone, so it stays on its path."""
+
+    profile: PathProfile
+
+    def halt(self) -> None:
+        super().halt()
+        self.profile.halt()
+
+    def resume(self) -> None:
+        super().resume()
+        self.profile.resume()
+
+    def set_override(self, fraction: float) -> None:
+        self.profile.set_override(fraction)
+
+    @property
+    def standstill(self) -> bool:
+        return self.profile.standstill
+
+    @property
+    def progress(self) -> float:
+        return self.profile.u
+
+
+class JointLineMotion(PathMotion):
     """MoveJ / Home: a synchronised joint line, u(t) from a jerk-limited profile."""
 
     kind = "MoveJ"
@@ -103,27 +129,8 @@ class JointLineMotion(Motion):
         return (q0[0] + u * dq[0], q0[1] + u * dq[1], q0[2] + u * dq[2],
                 q0[3] + u * dq[3], q0[4] + u * dq[4], q0[5] + u * dq[5])
 
-    def halt(self) -> None:
-        super().halt()
-        self.profile.halt()
 
-    def resume(self) -> None:
-        super().resume()
-        self.profile.resume()
-
-    def set_override(self, fraction: float) -> None:
-        self.profile.set_override(fraction)
-
-    @property
-    def standstill(self) -> bool:
-        return self.profile.standstill
-
-    @property
-    def progress(self) -> float:
-        return self.profile.u
-
-
-class CartesianMotion(Motion):
+class CartesianMotion(PathMotion):
     """MoveL / MoveC: the TCP follows the planned path; IK every cycle."""
 
     def __init__(self, command_id: int, plan: CartesianPlan, robot: Robot,
@@ -150,25 +157,6 @@ class CartesianMotion(Motion):
             return q_prev
         q = res.solution.q if res.solution is not None else tuple(res.q_deg)
         return tuple(float(v) for v in q)
-
-    def halt(self) -> None:
-        super().halt()
-        self.profile.halt()
-
-    def resume(self) -> None:
-        super().resume()
-        self.profile.resume()
-
-    def set_override(self, fraction: float) -> None:
-        self.profile.set_override(fraction)
-
-    @property
-    def standstill(self) -> bool:
-        return self.profile.standstill
-
-    @property
-    def progress(self) -> float:
-        return self.profile.u
 
 
 class DwellMotion(Motion):

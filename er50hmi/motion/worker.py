@@ -487,15 +487,18 @@ class MotionWorker(threading.Thread):
         self.recorder.flush()
         self.prev_cmd_tcp = self.prev_cmd_flange = None
 
+    def _jog_refusal(self, verdict: guards.Verdict, direction: int) -> str:
+        """Why a jog may not start ('' when it may): guard, direction, lease."""
+        if not verdict:
+            return verdict.reason
+        if direction not in (1, -1):
+            return f"jog direction must be +1 or -1, not {direction}"
+        return self._needs_lease()
+
     def _on_JogJoint(self, cmd: c.JogJoint) -> None:
-        v = guards.can_jog(self._build_status(), cmd.axis)
-        if not v:
-            return self._reject(cmd, v)
-        if cmd.direction not in (1, -1):
-            return self._reject(cmd, f"jog direction must be +1 or -1, not {cmd.direction}")
-        lease = self._needs_lease()
-        if lease:
-            return self._reject(cmd, lease)
+        why = self._jog_refusal(guards.can_jog(self._build_status(), cmd.axis), cmd.direction)
+        if why:
+            return self._reject(cmd, why)
         i = cmd.axis - 1
         lo, hi = self.robot.model.min_deg[i], self.robot.model.max_deg[i]
         q = self.cmd_q[i]
@@ -508,14 +511,10 @@ class MotionWorker(threading.Thread):
         self._start_continuous(cmd, motion, jog_axis=i)
 
     def _on_JogCartesian(self, cmd: c.JogCartesian) -> None:
-        v = guards.can_jog_cartesian(self._build_status(), cmd.axis)
-        if not v:
-            return self._reject(cmd, v)
-        if cmd.direction not in (1, -1):
-            return self._reject(cmd, f"jog direction must be +1 or -1, not {cmd.direction}")
-        lease = self._needs_lease()
-        if lease:
-            return self._reject(cmd, lease)
+        why = self._jog_refusal(guards.can_jog_cartesian(self._build_status(), cmd.axis),
+                                cmd.direction)
+        if why:
+            return self._reject(cmd, why)
         sd = self.robot.singularity(self.cmd_q)
         thr = self.robot.model.singularity
         if sd.wrist_deg < thr.wrist_stop_deg * 2:

@@ -11,6 +11,7 @@ Angles are degrees, lengths millimetres, times seconds.
 from __future__ import annotations
 
 import itertools
+import math
 import os
 from dataclasses import dataclass, field
 from enum import Enum
@@ -256,3 +257,67 @@ class Shutdown(Command):
 
 
 MOTION_COMMANDS = (MoveJ, MoveL, MoveC, Dwell, Home)
+
+
+def _bad_vector(name: str, value: object, n: int) -> str:
+    if not isinstance(value, tuple | list) or len(value) != n:
+        return f"{name} needs {n} values, got {value!r}"
+    for i, v in enumerate(value):
+        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+            return f"{name}[{i + 1}] is not a finite number: {v!r}"
+    return ""
+
+
+def _bad_number(name: str, value: object) -> str:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        return f"{name} is not a finite number: {value!r}"
+    return ""
+
+
+def validate(cmd: Command) -> str:
+    """Why a command's fields are malformed ('' when they are well formed).
+
+    Checks shape and finiteness only; whether the command may run now is the
+    guards' business, whether the motion is feasible the planner's.
+    """
+    checks: list[str] = []
+    if isinstance(cmd, MoveJ):
+        if (cmd.joints_deg is None) == (cmd.pose is None):
+            return "MoveJ needs either joints_deg or pose"
+        if cmd.joints_deg is not None:
+            checks.append(_bad_vector("MoveJ joints_deg", cmd.joints_deg, 6))
+        if cmd.pose is not None:
+            checks.append(_bad_vector("MoveJ pose", cmd.pose, 6))
+        checks.append(_bad_number("MoveJ speed_percent", cmd.speed_percent))
+        if cmd.config is not None and (len(cmd.config) != 3
+                                       or cmd.config[0] not in ("front", "rear")
+                                       or cmd.config[1] not in ("up", "down")
+                                       or cmd.config[2] not in ("noflip", "flip")):
+            checks.append(f"MoveJ config must be (front|rear, up|down, noflip|flip), "
+                          f"not {cmd.config!r}")
+    elif isinstance(cmd, MoveL):
+        checks += [_bad_vector("MoveL pose", cmd.pose, 6),
+                   _bad_number("MoveL speed_mm_s", cmd.speed_mm_s)]
+        if cmd.orient_speed_deg_s is not None:
+            checks.append(_bad_number("MoveL orient_speed_deg_s", cmd.orient_speed_deg_s))
+    elif isinstance(cmd, MoveC):
+        checks += [_bad_vector("MoveC via", cmd.via, 6), _bad_vector("MoveC pose", cmd.pose, 6),
+                   _bad_number("MoveC speed_mm_s", cmd.speed_mm_s)]
+        if cmd.orient_speed_deg_s is not None:
+            checks.append(_bad_number("MoveC orient_speed_deg_s", cmd.orient_speed_deg_s))
+    elif isinstance(cmd, Dwell):
+        checks.append(_bad_number("Dwell seconds", cmd.seconds))
+        if not checks[-1] and cmd.seconds < 0:
+            checks.append(f"Dwell seconds must be >= 0, not {cmd.seconds}")
+    elif isinstance(cmd, Home):
+        checks.append(_bad_number("Home speed_percent", cmd.speed_percent))
+    elif isinstance(cmd, DefineFrame):
+        checks.append(_bad_vector(f"frame {cmd.name!r} pose", cmd.pose, 6))
+    elif isinstance(cmd, HoldToRun):
+        checks.append(_bad_number("HoldToRun duration_s", cmd.duration_s))
+    elif isinstance(cmd, SetOverride):
+        checks.append(_bad_number("override percent", cmd.percent))
+    elif isinstance(cmd, JogJoint | InjectFault) and (isinstance(cmd.axis, bool)
+                                                     or not isinstance(cmd.axis, int)):
+        checks.append(f"axis must be an integer 1..6, not {cmd.axis!r}")
+    return next((c for c in checks if c), "")

@@ -373,9 +373,16 @@ class MotionWorker(threading.Thread):
 
     # ---- commands ---------------------------------------------------------------------
     def _handle(self, cmd: c.Command) -> None:
+        if not isinstance(cmd, c.Command):
+            self._event(Severity.ERROR, "bad_command", f"not a command: {cmd!r}"[:200])
+            return
         handler: Callable[[Any], None] | None = getattr(self, "_on_" + cmd.type_name, None)
         if handler is None:
             self._reply(cmd, ReplyKind.REJECTED, f"unknown command {cmd.type_name}")
+            return
+        malformed = c.validate(cmd)
+        if malformed:
+            self._reply(cmd, ReplyKind.REJECTED, malformed)
             return
         if not isinstance(cmd, c.Heartbeat | c.HoldToRun):
             self.last_id = cmd.id
@@ -988,6 +995,12 @@ class MotionWorker(threading.Thread):
             except PathError as exc:
                 self.planning.popleft()
                 self._reply(p.cmd, ReplyKind.REJECTED, str(exc))
+            except Exception as exc:  # a planner bug: refuse this motion, keep the cell alive
+                self.planning.popleft()
+                self._reply(p.cmd, ReplyKind.REJECTED,
+                            f"internal planning error: {type(exc).__name__}: {exc}")
+                self._event(Severity.ERROR, "planner_bug",
+                            f"{p.cmd.type_name} {p.cmd.id}: {type(exc).__name__}: {exc}")
 
     def _plan_start(self) -> Joints:
         if self.plan_end_q is not None and (self.motion is not None or self.queue):

@@ -24,21 +24,18 @@ compiler error" diagnostic (which the property tests look for).
 
 from __future__ import annotations
 
-import importlib
-import importlib.util
 import math
 import re
 import traceback
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from functools import cache
-from types import ModuleType
-from typing import Any
 
 import numpy as np
 
 from er50hmi.kinematics import Frame, Robot, load_robot
 from er50hmi.kinematics.orientation import matrix_to_pose
+from er50hmi.motion.path import ArcPath, LinePath, PathError, check_path
 from er50hmi.program import geometry as geo
 from er50hmi.program.diagnostics import Diagnostic, Severity, sort_key
 from er50hmi.program.lexer import CANONICAL, STATEMENT_KEYWORDS
@@ -79,7 +76,6 @@ POSE_TOL_MM = 0.01
 POSE_TOL_DEG = 0.01
 # Two joint vectors closer than this (every joint) are the same configuration.
 JOINT_TOL_DEG = 0.01
-PATH_MODULE = "er50hmi.motion.path"
 _WHERE_PREFIX = re.compile(r"^at [-+0-9.e]+ % of the \w+: ")
 
 ToolSpec = str | Frame | None
@@ -178,7 +174,6 @@ class _Target:
 
 @dataclass(frozen=True)
 class _PathOutcome:
-    available: bool
     ok: bool
     q_end: Joints | None = None
     kind: str = ""
@@ -249,8 +244,6 @@ class _Compiler:
         self._fk_cache: dict[tuple, tuple[Pose, list[list[float]]]] = {}
         self._mat_cache: dict[Pose, list[list[float]]] = {}
         self._path_cache: dict[tuple, _PathOutcome] = {}
-        self._path_mod: ModuleType | bool | None = False  # False: not looked up yet
-        self._path_note_given = False
 
     # ---- diagnostics -------------------------------------------------------------------
     def _line_text(self, line: int) -> str:
@@ -814,13 +807,7 @@ class _Compiler:
         """Run the planner's path check; report a failure; return the end joints."""
         stmt = "MoveL" if kind == "line" else "MoveC"
         out = self._check_path(kind, poses, q0, self.tool)
-        if not out.available:
-            if not self._path_note_given:
-                self._path_note_given = True
-                self.at(c.span, f"MoveL and MoveC paths are not checked: the path planner "
-                                f"({PATH_MODULE}) is not available", Severity.NOTE)
-            q_end = q1_guess
-        elif not out.ok:
+        if not out.ok:
             if out.construct_error:
                 self.at(c.span, f"{stmt}: {out.reason}")
                 return None
@@ -854,52 +841,32 @@ class _Compiler:
             return None
         return et.joints
 
-    def _path_module(self) -> ModuleType | None:
-        if self._path_mod is False:
-            try:
-                found = importlib.util.find_spec(PATH_MODULE) is not None
-            except ImportError:
-                found = False
-            self._path_mod = importlib.import_module(PATH_MODULE) if found else None
-        return self._path_mod  # type: ignore[return-value]
-
     def _check_path(self, kind: str, poses: tuple[Pose, ...], q0: Joints,
                     tool: _Tool) -> _PathOutcome:
-        """The one place that talks to the motion planner (``er50hmi.motion.path``).
-
-        Imported lazily: the language works (without path checks) before the
-        planner exists, and the program package stays importable on its own.
-        """
+        """The one place that talks to the motion planner (``er50hmi.motion.path``):
+        the same path geometry and IK tracking the worker plans with."""
         key = (kind, poses, q0, tool.name)
         hit = self._path_cache.get(key)
         if hit is not None:
             return hit
-        mod = self._path_module()
-        if mod is None:
-            out = _PathOutcome(available=False, ok=True)
-        else:
-            out = self._run_planner(mod, kind, poses, q0, tool)
-        self._path_cache[key] = out
-        return out
-
-    def _run_planner(self, mod: Any, kind: str, poses: tuple[Pose, ...], q0: Joints,
-                     tool: _Tool) -> _PathOutcome:
         mats = [self.robot.pose_to_matrix(p) for p in poses]
         try:
-            path = mod.LinePath(*mats) if kind == "line" else mod.ArcPath(*mats)
-        except mod.PathError as exc:
-            return _PathOutcome(True, False, reason=str(exc), construct_error=True)
-        try:
-            pc = mod.check_path(self.robot, path, np.array(q0, dtype=float), tool=tool.matrix)
-        except Exception as exc:
-            return _PathOutcome(True, False, reason=f"the path planner failed: "
-                                                    f"{type(exc).__name__}: {exc}",
-                                construct_error=True)
-        q_end = None
-        if getattr(pc, "q_end_deg", None) is not None:
-            q_end = tuple(float(v) for v in pc.q_end_deg)
-        return _PathOutcome(True, bool(pc.ok), q_end, str(pc.kind), float(pc.fraction or 0.0),
-                            pc.joint, pc.value_deg, str(pc.reason))
+            path = LinePath(*mats) if kind == "line" else ArcPath(*mats)
+        except PathError as exc:
+            out = _PathOutcome(False, reason=str(exc), construct_error=True)
+        else:
+            try:
+                pc = check_path(self.robot, path, q0, tool=tool.matrix)
+            except Exception as exc:  # a planner bug is reported, not raised
+                out = _PathOutcome(False, reason=f"the path planner failed: "
+                                                 f"{type(exc).__name__}: {exc}",
+                                   construct_error=True)
+            else:
+                q_end = tuple(float(v) for v in pc.q_end_deg) if pc.q_end_deg else None
+                out = _PathOutcome(pc.ok, q_end, pc.kind, float(pc.fraction), pc.joint,
+                                   pc.value_deg, pc.reason)
+        self._path_cache[key] = out
+        return out
 
     def _do_wait(self, c: Command) -> None:
         args = c.args

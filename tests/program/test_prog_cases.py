@@ -109,7 +109,6 @@ def test_invalid(path: Path, robot: Robot) -> None:
 
 @pytest.mark.parametrize("path", _cases("invalid_path"), ids=lambda p: p.name)
 def test_invalid_path(path: Path, robot: Robot) -> None:
-    pytest.importorskip("er50hmi.motion.path")
     _check(path, robot, valid=False)
 
 

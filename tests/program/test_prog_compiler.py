@@ -224,18 +224,6 @@ def test_internal_errors_become_diagnostics(robot: Robot, monkeypatch: pytest.Mo
     assert result.diagnostics[0].message.startswith("internal compiler error: RuntimeError: bug")
 
 
-def test_compile_without_the_path_planner(robot: Robot, monkeypatch: pytest.MonkeyPatch
-                                          ) -> None:
-    import er50hmi.program.compiler as comp
-
-    monkeypatch.setattr(comp, "PATH_MODULE", "er50hmi.motion.no_such_module")
-    result = compile_program(f"{A}\n{B}\nMoveJ A, 10;\nMoveL B;\nMoveL A;\n", robot=robot)
-    assert result.ok
-    assert len(result.notes) == 1 and "not checked" in result.notes[0].message
-    lin = result.program.steps[1]  # type: ignore[union-attr]
-    assert isinstance(lin, MoveL) and lin.q_end_deg == (-35, 3.997271, -19.48904, 0, -45.49177, 20)
-
-
 def test_case_folders_exist() -> None:
     here = Path(__file__).parent / "cases"
     assert (here / "valid").is_dir() and (here / "invalid").is_dir()

@@ -283,7 +283,7 @@ def validate(cmd: Command) -> str:
     checks: list[str] = []
     if isinstance(cmd, MoveJ):
         if (cmd.joints_deg is None) == (cmd.pose is None):
-            return "MoveJ needs either joints_deg or pose"
+            return "MoveJ needs either joints or a pose (joints_deg= or pose=), not both"
         if cmd.joints_deg is not None:
             checks.append(_bad_vector("MoveJ joints_deg", cmd.joints_deg, 6))
         if cmd.pose is not None:
@@ -293,7 +293,7 @@ def validate(cmd: Command) -> str:
                                        or cmd.config[0] not in ("front", "rear")
                                        or cmd.config[1] not in ("up", "down")
                                        or cmd.config[2] not in ("noflip", "flip")):
-            checks.append(f"MoveJ config must be (front|rear, up|down, noflip|flip), "
+            checks.append("MoveJ configuration must be (front|rear, up|down, noflip|flip), "
                           f"not {cmd.config!r}")
     elif isinstance(cmd, MoveL):
         checks += [_bad_vector("MoveL pose", cmd.pose, 6),
@@ -316,7 +316,8 @@ def validate(cmd: Command) -> str:
     elif isinstance(cmd, HoldToRun):
         checks.append(_bad_number("HoldToRun duration_s", cmd.duration_s))
     elif isinstance(cmd, SetOverride):
-        checks.append(_bad_number("override percent", cmd.percent))
+        bad = _bad_number("override percent", cmd.percent)
+        checks.append(bad and f"{bad} (use 1..100 %)")
     elif isinstance(cmd, JogJoint | InjectFault) and (isinstance(cmd.axis, bool)
                                                      or not isinstance(cmd.axis, int)):
         checks.append(f"axis must be an integer 1..6, not {cmd.axis!r}")

@@ -138,6 +138,9 @@ class MotionWorker(threading.Thread):
         self.wish = Wish.DISABLED
         self.drive_states: list[DriveState | None] = [None] * 6
         self.compensation = True
+        # Three counts of the coarsest encoder: below this the actual position is
+        # the setpoint as far as the drives can tell.
+        self._settle_tol_deg = 3.0 / min(robot.counts_per_deg)
         self.powered = False  # all six drives in operation enabled (set from the feedback)
         # joints
         self.act_q: Joints = (0.0,) * 6
@@ -334,8 +337,10 @@ class MotionWorker(threading.Thread):
                 and self._settled())
 
     def _settled(self) -> bool:
-        return all(abs(a - b) < 1e-6 for a, b in zip(self.act_q, self.cmd_q, strict=True)) \
-            or not self.powered
+        """The servos stand on the setpoint (to a few encoder counts) or are off."""
+        tol = self._settle_tol_deg
+        return not self.powered or all(abs(a - b) < tol
+                                       for a, b in zip(self.act_q, self.cmd_q, strict=True))
 
     def _cycle(self, cmds: list[c.Command]) -> None:
         for cmd in cmds:

@@ -125,10 +125,14 @@ class Executor:
     """Runs one compiled program on a cell; thread-safe controls."""
 
     def __init__(self, cell: Cell, program: Program,
-                 on_change: Callable[[ExecutorStatus], None] | None = None) -> None:
+                 on_change: Callable[[ExecutorStatus], None] | None = None,
+                 on_step: Callable[[int, int], None] | None = None) -> None:
+        """``on_change(status)`` after every state change; ``on_step(index, line)``
+        from the executor thread as each statement starts (keep both short)."""
         self.cell = cell
         self.program = program
         self.on_change = on_change
+        self.on_step = on_step
         self._lock = threading.RLock()
         self._state = RunState.IDLE
         self._pc = 0
@@ -262,6 +266,8 @@ class Executor:
             if not 0 <= pc < len(steps):
                 self._go(RunEvent.FINISHED, "program finished")
                 return
+            if self.on_step is not None:
+                self.on_step(pc, steps[pc].line)
             ok, note = self._execute(pc)
             with self._lock:
                 if not ok:

@@ -92,22 +92,17 @@ def run_program(path: str, *, fast: bool = False, record: str | None = None,
             if r.kind is not ReplyKind.DONE:
                 say(f"er50hmi run: {r.reason}")
                 return RunResult(2, time.perf_counter() - t_wall, 0.0, None, r.reason)
-        ex = Executor(cell, program)
-        last_line = [0]
+        lines = text.splitlines()
         t0 = cell.status().t_s
 
-        def progress() -> None:
-            st = ex.status()
-            if st.line and st.line != last_line[0]:
-                last_line[0] = st.line
-                src = text.splitlines()[st.line - 1].strip() if st.line <= len(
-                    text.splitlines()) else ""
-                say(f"  t={cell.status().t_s - t0:9.3f} s  line {st.line}: {src}")
+        def on_step(_index: int, line: int) -> None:
+            src = lines[line - 1].strip() if 0 < line <= len(lines) else ""
+            say(f"  t={cell.status().t_s - t0:9.3f} s  line {line}: {src}")
 
+        ex = Executor(cell, program, on_step=on_step)
         ex.run()
         try:
             while ex.state in (RunState.RUNNING, RunState.STEPPING):
-                progress()
                 ex.wait(0.05)
         except KeyboardInterrupt:
             say("interrupted: stopping the robot on its path")
@@ -115,7 +110,6 @@ def run_program(path: str, *, fast: bool = False, record: str | None = None,
                 ex.stop()
             ex.wait(30.0)
             code = 130
-        progress()
         st = ex.status()
         if st.state is RunState.ERROR:
             say(f"er50hmi run: program stopped with an error at {st.message}")

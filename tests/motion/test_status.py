@@ -136,12 +136,12 @@ def test_every_reply_names_its_command() -> None:
 @pytest.mark.parametrize(("cmd", "says"), [
     (c.MoveJ(joints_deg=(1.0, 2.0, 3.0)), "needs 6 values"),
     (c.MoveJ(joints_deg=(0.0, 0.0, 0.0, 0.0, float("nan"), 0.0)), "joints_deg[5]"),
-    (c.MoveJ(), "either joints_deg or pose"),
+    (c.MoveJ(), "either joints or a pose"),
     (c.MoveL(pose=(1.0, 2.0, 3.0, 4.0, 5.0, 6.0), speed_mm_s=float("inf")), "speed_mm_s"),
     (c.MoveC(via=(1.0,) * 5, pose=(1.0,) * 6, speed_mm_s=5.0), "MoveC via needs 6"),
     (c.Dwell(seconds=-1.0), "must be >= 0"),
     (c.MoveJ(pose=(1039.0, 0.0, 1620.0, 180.0, 90.0, 180.0), config=("x", "y", "z")),
-     "config must be"),
+     "configuration must be"),
     (c.JogJoint(axis=7, direction=1), "no axis 7"),
     (c.SetOverride(percent=0.0), "outside 1..100"),
 ])

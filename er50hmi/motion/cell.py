@@ -39,6 +39,7 @@ HEARTBEAT_PERIOD_S = 0.1
 LEASE_RENEW_S = 0.04
 LOST_AFTER_S = 1.0
 STATUS_CAPACITY = 16384
+SPIN_MAX_S = 150e-6
 
 
 @dataclass(frozen=True)
@@ -120,9 +121,12 @@ def _build_worker(cfg: CellConfig, port: Any, realtime: tuple[bool, str],
     publish_every = 2 if cfg.sim_time is False else 5
     if heartbeat:
         publish_every = max(1, round(0.01 / cfg.period_s))
+    # In the motion process with real-time scheduling: spin the last 10 % of the
+    # period (at most 150 µs) instead of trusting the wake-up latency.
+    spin = min(SPIN_MAX_S, 0.1 * cfg.period_s) if (heartbeat and realtime[0]) else 0.0
     wcfg = WorkerConfig(period_s=cfg.period_s, sim_time=cfg.sim_time,
                         publish_every=publish_every, heartbeat=heartbeat,
-                        realtime=realtime, mode=cfg.mode)
+                        realtime=realtime, mode=cfg.mode, spin_s=spin)
     return MotionWorker(robot, bus, port, wcfg)
 
 

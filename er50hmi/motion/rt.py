@@ -302,6 +302,7 @@ class Ticker:
         stats: CycleStats | None = None,
         *,
         use_clock_nanosleep: bool | None = None,
+        spin_s: float = 0.0,
     ) -> None:
         period_ns = round(period_s * _NS_PER_S)
         if period_ns <= 0:
@@ -312,6 +313,9 @@ class Ticker:
             raise RuntimeError("clock_nanosleep is not available on this platform")
         self.period_s = period_ns / _NS_PER_S
         self.period_ns = period_ns
+        if not 0.0 <= spin_s < period_s:
+            raise ValueError(f"spin margin must be within 0 .. the period, got {spin_s!r}")
+        self.spin_ns = round(spin_s * _NS_PER_S)
         self.stats = stats
         self.uses_clock_nanosleep = use_clock_nanosleep
         self.start_ns = 0
@@ -374,10 +378,17 @@ class Ticker:
         self.deadline_ns = deadline
 
         if deadline > now:
-            if self.uses_clock_nanosleep:
-                self._sleep_abs(deadline)
-            else:
-                self._sleep_fallback(deadline)
+            # With a spin margin, sleep to just before the deadline and busy-wait
+            # the rest: the kernel's (and a VM's) wake-up latency after a long
+            # sleep then lands in the margin instead of in the cycle.
+            wake_at = deadline - self.spin_ns
+            if wake_at > now:
+                if self.uses_clock_nanosleep:
+                    self._sleep_abs(wake_at)
+                else:
+                    self._sleep_fallback(wake_at)
+            while _now_ns() < deadline:
+                pass
 
         woke = _now_ns()
         self._last_wake_ns = woke

@@ -101,6 +101,8 @@ class WorkerConfig:
     publish_every: int = 2
     heartbeat: bool = False       # process transport: watch the client's heartbeat
     realtime: tuple[bool, str] = (False, "not requested")
+    # Busy-wait this long before each deadline (see rt.Ticker); 0 = sleep all the way.
+    spin_s: float = 0.0
     mode: c.OperatingMode = c.OperatingMode.MANUAL
 
 
@@ -303,7 +305,7 @@ class MotionWorker(threading.Thread):
         gc_guard.arm()
         ticker: Ticker | None = None
         if not self.cfg.sim_time:
-            ticker = Ticker(self.dt, stats=self.stats)
+            ticker = Ticker(self.dt, stats=self.stats, spin_s=self.cfg.spin_s)
             ticker.start()
         try:
             while self.running:

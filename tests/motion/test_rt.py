@@ -305,3 +305,14 @@ def test_gc_guard_freezes_disables_and_restores() -> None:
         assert gc.get_threshold()[:2] == threshold[:2]
         assert gc.get_threshold()[2] >= 1 << 30
     assert gc.get_threshold() == threshold
+
+
+def test_spin_margin_keeps_the_grid_and_is_validated() -> None:
+    """With a spin margin the ticker still wakes on its grid points (never early)."""
+    ticker = rt.Ticker(0.002, spin_s=0.0002)
+    ticker.start()
+    late = [ticker.wait() for _ in range(200)]
+    assert min(late) >= 0.0  # the busy-wait never returns before the deadline
+    assert ticker.index == ticker.cycles + ticker.skipped
+    with pytest.raises(ValueError, match="spin margin"):
+        rt.Ticker(0.002, spin_s=0.002)

@@ -45,6 +45,8 @@ class Motion:
         self.failed = ""
         self.warning = ""
         self.halted = False
+        self.released = False      # a jog button let go (continuous motions)
+        self.abort_reason = ""     # set when the motion is to end after its stop
 
     def step(self, q_prev: Joints) -> Joints:
         return q_prev

@@ -177,6 +177,8 @@ class MotionWorker(threading.Thread):
         self.heartbeat_until = time.monotonic() + 5.0
         self.client_lost = False
         self.parent_pid = os.getppid()
+        self.last_id = 0
+        self.shutdown_pending: tuple[int, float] | None = None
         self.power_pending: tuple[int, bool, float] | None = None
         self.reset_pending: tuple[int, float] | None = None
         self.stop_reply: list[tuple[int, str]] = []
@@ -395,7 +397,6 @@ class MotionWorker(threading.Thread):
             self.last_id = cmd.id
         handler(cmd)
 
-    last_id = 0
 
     def _reject(self, cmd: c.Command, verdict: guards.Verdict | str) -> None:
         reason = verdict if isinstance(verdict, str) else verdict.reason
@@ -694,7 +695,6 @@ class MotionWorker(threading.Thread):
         self._reply(cmd, ReplyKind.ACCEPTED)
         self.shutdown_pending = (cmd.id, self.t + POWER_TIMEOUT_S)
 
-    shutdown_pending: tuple[int, float] | None = None
 
     def _progress_shutdown(self) -> None:
         if self.shutdown_pending is None or self.estop is not None:
@@ -719,7 +719,7 @@ class MotionWorker(threading.Thread):
         self.paused = False
         if self.motion is not None:
             self.motion.halt()
-            self.motion.abort_reason = reason  # type: ignore[attr-defined]
+            self.motion.abort_reason = reason
             if not keep_active:
                 self._finish_motion(failed=reason)
 
@@ -785,7 +785,7 @@ class MotionWorker(threading.Thread):
 
     def _check_watchdogs(self) -> None:
         if self.motion is not None and self.motion.continuous and not self.lease_alive():
-            if not getattr(self.motion, "released", True):
+            if not self.motion.released:
                 self.motion.release()
                 self._event(Severity.WARNING, "lease", "hold-to-run released: jog stopping")
         elif (self.motion is not None and self.mode is c.OperatingMode.MANUAL
@@ -912,8 +912,8 @@ class MotionWorker(threading.Thread):
         if m.failed:
             self._error_stop(m.failed)
             return q_prev
-        if getattr(m, "abort_reason", "") and m.standstill:
-            self._finish_motion(failed=m.abort_reason)  # type: ignore[attr-defined]
+        if m.abort_reason and m.standstill:
+            self._finish_motion(failed=m.abort_reason)
         elif m.done:
             self._finish_motion()
         self._answer_stops()

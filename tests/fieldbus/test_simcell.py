@@ -3,8 +3,6 @@ fault injections, run through a real master loop (conftest.Master)."""
 
 from __future__ import annotations
 
-import time
-
 import pytest
 
 from er50hmi.fieldbus import cia402
@@ -239,19 +237,15 @@ class TestDriveFaults:
                 inject(axis)  # type: ignore[arg-type]
 
 
-def test_exchange_is_cheap(cell: Master, robot: Robot) -> None:
+def test_thousands_of_exchanges_keep_the_drives_enabled(cell: Master, robot: Robot) -> None:
+    """A long run of cyclic exchanges on moving targets: no fault, no lost state.
+    (Its cost per call is measured by bench/fieldbus.py, not here.)"""
     cell.enable()
     out = cell.out
     bus = cell.bus
     k = robot.counts_per_deg
     base = list(out.target_position)
-    n = 5000
-    targets = [[base[i] + round(k[i] * 0.02 * j) for i in range(6)] for j in range(n)]
-    t0 = time.perf_counter()
-    for j in range(n):
-        out.target_position[:] = targets[j]
+    for j in range(5000):
+        out.target_position[:] = [base[i] + round(k[i] * 0.02 * j) for i in range(6)]
         bus.exchange(out, 0.001)
-    per_call_us = (time.perf_counter() - t0) / n * 1e6
     assert cell.states() == OE
-    # The budget is 60 us; the bound here is loose so a busy CI machine passes.
-    assert per_call_us < 200.0

@@ -298,21 +298,12 @@ def test_reader_processes_never_unlink_the_writers_segment(no_leaks: list[str]) 
     assert not _segment_exists(writer.name)
 
 
-def test_publish_and_read_cost_for_4kib(no_leaks: list[str]) -> None:
-    payload = os.urandom(4096)
+def test_many_publishes_read_back_the_latest(no_leaks: list[str]) -> None:
+    """Interleaved publish / read of 4 KiB snapshots always returns the latest one.
+    (The cost per snapshot is measured by bench/fieldbus.py, not here.)"""
     with SnapshotWriter(None, 8192) as writer, SnapshotReader(writer.name) as reader:
         no_leaks.append(writer.name)
-        n = 20_000
-        t0 = time.perf_counter()
-        for _ in range(n):
+        for k in range(2000):
+            payload = k.to_bytes(4, "little") * 1024
             writer.publish(payload)
-        t1 = time.perf_counter()
-        for _ in range(n):
-            writer.publish(payload)
-            reader.read()
-        t2 = time.perf_counter()
-        assert reader.read() == payload
-    publish_us = (t1 - t0) / n * 1e6
-    both_us = (t2 - t1) / n * 1e6
-    print(f"\n4 KiB snapshot: publish {publish_us:.2f} us, publish+read {both_us:.2f} us")
-    assert both_us < 200.0  # sanity bound only; a 2 ms cycle has room for far more
+            assert reader.read() == payload

@@ -363,29 +363,21 @@ class Cell:
 
         A timeout or a lost controller gives a FAILED reply, not an exception.
         """
-        deadline = time.monotonic() + timeout_s
-        with self._cond:
-            while True:
-                for r in self._replies.get(command_id, []):
-                    if r.final:
-                        return r
-                if self._lost:
-                    return Reply(command_id, ReplyKind.FAILED,
-                                 f"controller lost: {self._lost_reason}")
-                left = deadline - time.monotonic()
-                if left <= 0:
-                    return Reply(command_id, ReplyKind.FAILED,
-                                 f"no answer within {timeout_s:g} s")
-                self._cond.wait(min(left, 0.1))
+        return self._wait_for(command_id, timeout_s,
+                              lambda got: next((r for r in got if r.final), None))
 
     def wait_accepted(self, command_id: int, timeout_s: float = 10.0) -> Reply:
         """The first reply: accepted, or the final one if it never got accepted."""
+        return self._wait_for(command_id, timeout_s, lambda got: got[0] if got else None)
+
+    def _wait_for(self, command_id: int, timeout_s: float,
+                  pick: Callable[[list[Reply]], Reply | None]) -> Reply:
         deadline = time.monotonic() + timeout_s
         with self._cond:
             while True:
-                got = self._replies.get(command_id, [])
-                if got:
-                    return got[0]
+                found = pick(self._replies.get(command_id, []))
+                if found is not None:
+                    return found
                 if self._lost:
                     return Reply(command_id, ReplyKind.FAILED,
                                  f"controller lost: {self._lost_reason}")

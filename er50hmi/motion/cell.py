@@ -27,7 +27,7 @@ import queue
 import sys
 import threading
 import time
-from collections import deque
+from collections import OrderedDict, deque
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import asdict, dataclass, replace
 from typing import Any
@@ -40,6 +40,7 @@ LEASE_RENEW_S = 0.04
 LOST_AFTER_S = 1.0
 STATUS_CAPACITY = 16384
 SPIN_MAX_S = 150e-6
+REPLY_MEMORY = 20000
 
 
 @dataclass(frozen=True)
@@ -179,7 +180,8 @@ class Cell:
         self.config = CellConfig(period_s, sim_time, robot_file,
                                  tuple(initial_joints_deg) if initial_joints_deg else None,
                                  mode, realtime, bus)
-        self._replies: dict[int, list[Reply]] = {}
+        # Replies by command id, the newest REPLY_MEMORY ids (a cell runs for weeks).
+        self._replies: OrderedDict[int, list[Reply]] = OrderedDict()
         self._cond = threading.Condition()
         self._events: deque[Event] = deque()
         self._listeners: list[Callable[[Event | Reply], None]] = []
@@ -295,6 +297,8 @@ class Cell:
         if isinstance(item, Reply):
             with self._cond:
                 self._replies.setdefault(item.id, []).append(item)
+                while len(self._replies) > REPLY_MEMORY:
+                    self._replies.popitem(last=False)
                 self._cond.notify_all()
         else:
             with self._cond:

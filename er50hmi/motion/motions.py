@@ -143,7 +143,7 @@ class CartesianMotion(PathMotion):
         self.robot = robot
         self.tool = tool
         lim = plan.limits
-        self.profile = PathProfile(dt_s, lim.v, lim.a, lim.j)
+        self.profile = PathProfile(dt_s, lim.v, lim.a, lim.j, lim.v_segments)
 
     @property
     def start_q(self) -> Joints | None:

@@ -35,12 +35,18 @@ class Rejection:
 
 @dataclass(frozen=True)
 class ULimits:
-    """Limits on the path parameter u (1/s, 1/s^2, 1/s^3)."""
+    """Limits on the path parameter u (1/s, 1/s^2, 1/s^3).
+
+    ``v`` is the highest u-speed anywhere on the path; ``v_segments``, when
+    given, the allowed u-speed on each of its equal-length segments (the
+    profile looks ahead one braking distance and slows only where needed).
+    """
 
     v: float
     a: float
     j: float
     limited_by: str = ""
+    v_segments: tuple[float, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -71,10 +77,10 @@ class CartesianPlan:
 
 
 def _flange_and_tcp_rate(ctx: PlanContext, qs: Sequence[Sequence[float]], du: float
-                         ) -> Generator[None, None, float]:
-    """Max over samples of |dp/du| (mm per unit u) at the TCP and at the flange."""
+                         ) -> Generator[None, None, list[float]]:
+    """|dp/du| (mm per unit u) per segment, the larger of TCP and flange."""
     robot, tool = ctx.robot, ctx.tool
-    worst = 0.0
+    rates: list[float] = []
     prev_f = prev_t = None
     for k, q in enumerate(qs):
         if k % 4 == 3:
@@ -87,36 +93,62 @@ def _flange_and_tcp_rate(ctx: PlanContext, qs: Sequence[Sequence[float]], du: fl
         else:
             pt = pf
         if prev_f is not None and prev_t is not None:
-            worst = max(worst, math.dist(pf, prev_f) / du, math.dist(pt, prev_t) / du)
+            rates.append(max(math.dist(pf, prev_f), math.dist(pt, prev_t)) / du)
         prev_f, prev_t = pf, pt
-    return worst
+    return rates
 
 
 def _joint_limits(ctx: PlanContext, qs: Sequence[Sequence[float]], du: float,
-                  v_u: float, a_u: float, j_u: float, why: str) -> ULimits:
-    """Lower the u limits so no joint exceeds its speed / acceleration / jerk."""
+                  v_u: float, a_u: float, j_u: float, why: str,
+                  rate: Sequence[float] | None = None) -> ULimits:
+    """The u limits under every joint's speed / acceleration / jerk, per segment.
+
+    ``rate`` (mm per unit u, per segment) adds MANUAL's cap at TCP and flange.
+    Each segment's speed limit is the minimum over it and its neighbours, since
+    the samples only bracket the true derivatives.
+    """
     m = ctx.robot.model
     n = len(qs)
     arr = np.asarray(qs, dtype=float)
-    d1 = np.abs(np.diff(arr, axis=0)) / du                       # |dq/du|, deg
+    d1 = np.abs(np.diff(arr, axis=0)) / du                       # |dq/du| per segment, deg
     d2 = (np.abs(np.diff(arr, n=2, axis=0)) / (du * du)) if n > 2 else np.zeros((1, 6))
+    vmax = np.array(m.max_speed_deg_s) * JOINT_SPEED_SHARE
+    amax = np.array(m.max_accel_deg_s2)
+    jmax = np.array(m.max_jerk_deg_s3) * JOINT_JERK_SHARE
     q1max = d1.max(axis=0)
-    q2max = d2.max(axis=0)
-    for i in range(6):
-        vmax = m.max_speed_deg_s[i] * JOINT_SPEED_SHARE
-        amax = m.max_accel_deg_s2[i]
-        jmax = m.max_jerk_deg_s3[i] * JOINT_JERK_SHARE
-        if q1max[i] > 1e-12:
-            if vmax / q1max[i] < v_u:
-                v_u, why = vmax / q1max[i], f"J{i + 1} speed limit"
-            a_u = min(a_u, float(JOINT_ACCEL_SHARE * amax / q1max[i]))
-            j_u = min(j_u, float(jmax / q1max[i]))
-        if q2max[i] > 1e-12:
-            # q'' u'^2 must stay within the other half of the acceleration.
-            v_curv = math.sqrt((1.0 - JOINT_ACCEL_SHARE) * amax / q2max[i])
-            if v_curv < v_u:
-                v_u, why = v_curv, f"J{i + 1} acceleration along the path"
-    return ULimits(v_u, a_u, j_u, why)
+    moving = q1max > 1e-12
+    if moving.any():
+        a_u = min(a_u, float((JOINT_ACCEL_SHARE * amax[moving] / q1max[moving]).min()))
+        j_u = min(j_u, float((jmax[moving] / q1max[moving]).min()))
+    with np.errstate(divide="ignore"):
+        v_joint = np.where(d1 > 1e-12, vmax / np.maximum(d1, 1e-300), np.inf)   # (n-1, 6)
+        # q'' u'^2 must stay within the other half of the acceleration.
+        v_curv = np.where(d2 > 1e-12, np.sqrt((1.0 - JOINT_ACCEL_SHARE) * amax
+                                              / np.maximum(d2, 1e-300)), np.inf)
+    seg = np.minimum(v_joint.min(axis=1), v_u)
+    which = np.argmin(v_joint, axis=1)
+    if n > 2:
+        curv = v_curv.min(axis=1)                 # at the inner samples 1..n-2
+        seg[:-1] = np.minimum(seg[:-1], curv)     # segment k ends at sample k+1
+        seg[1:] = np.minimum(seg[1:], curv)
+    if rate is not None:
+        r = np.asarray(rate, dtype=float)
+        seg = np.minimum(seg, np.where(r > 1e-9, ctx.manual_cap_mm_s / np.maximum(r, 1e-300),
+                                       np.inf))
+    widened = seg.copy()
+    widened[1:] = np.minimum(widened[1:], seg[:-1])
+    widened[:-1] = np.minimum(widened[:-1], seg[1:])
+    k = int(np.argmin(widened))
+    v_top = float(widened.max())
+    v_min = float(widened[k])
+    if v_min < v_u * 0.999:
+        if rate is not None and abs(v_min - ctx.manual_cap_mm_s / max(rate[k], 1e-300)) < 1e-12:
+            why = "MANUAL reduced speed (250 mm/s)"
+        elif v_joint[k].min() <= v_min * 1.000001:
+            why = f"J{int(which[k]) + 1} speed limit"
+        else:
+            why = "joint acceleration along the path"
+    return ULimits(min(v_top, v_u), a_u, j_u, why, tuple(float(v) for v in widened))
 
 
 def plan_movej(ctx: PlanContext, q0: Sequence[float], q1: Sequence[float],
@@ -149,7 +181,8 @@ def plan_movej(ctx: PlanContext, q0: Sequence[float], q1: Sequence[float],
         n = MOVEJ_SAMPLES
         qs = [tuple(a + (b - a) * k / n for a, b in zip(q0t, q1t, strict=True))
               for k in range(n + 1)]
-        rate = yield from _flange_and_tcp_rate(ctx, qs, 1.0 / n)
+        rates = yield from _flange_and_tcp_rate(ctx, qs, 1.0 / n)
+        rate = max(rates)
         if rate > 1e-9 and ctx.manual_cap_mm_s / rate < v_u:
             v_u, why = ctx.manual_cap_mm_s / rate, "MANUAL reduced speed (250 mm/s)"
     return JointPlan(q0t, q1t, ULimits(v_u, a_u, j_u, why))
@@ -195,13 +228,9 @@ def plan_cartesian(ctx: PlanContext, path: CartesianPath, q0: Sequence[float],
         j_u = min(j_u, cart.max_orient_jerk_deg_s3 / angle)
     qs = check.samples_q
     du = 1.0 / (len(qs) - 1)
+    rates = (yield from _flange_and_tcp_rate(ctx, qs, du)) if ctx.manual else None
     yield
-    lim = _joint_limits(ctx, qs, du, v_u, a_u, j_u, why)
-    if ctx.manual:
-        rate = yield from _flange_and_tcp_rate(ctx, qs, du)
-        if rate > 1e-9 and ctx.manual_cap_mm_s / rate < lim.v:
-            lim = ULimits(ctx.manual_cap_mm_s / rate, lim.a, lim.j,
-                          "MANUAL reduced speed (250 mm/s)")
+    lim = _joint_limits(ctx, qs, du, v_u, a_u, j_u, why, rates)
     return CartesianPlan(path, tuple(float(v) for v in q0), check.q_end_deg, lim, speed_mm_s)
 
 

@@ -14,8 +14,14 @@ from ruckig import ControlInterface, InputParameter, OutputParameter, Result, Ru
 class PathProfile:
     """u(t) from 0 to 1 under velocity / acceleration / jerk limits on u."""
 
-    def __init__(self, dt_s: float, v_max: float, a_max: float, j_max: float) -> None:
+    def __init__(self, dt_s: float, v_max: float, a_max: float, j_max: float,
+                 v_segments: tuple[float, ...] = ()) -> None:
+        """``v_segments``: the allowed u-speed on each of n equal segments of the
+        path; each cycle the profile takes the lowest one within a braking
+        distance ahead, so it slows before (and only where) the path needs it."""
         self.v_max, self.a_max, self.j_max = v_max, a_max, j_max
+        self.v_segments = v_segments
+        self._v_now = v_max
         self._rk = Ruckig(1, dt_s)
         self._in = InputParameter(1)
         self._out = OutputParameter(1)
@@ -37,7 +43,7 @@ class PathProfile:
 
     def _apply(self) -> None:
         inp = self._in
-        inp.max_velocity = [max(self.v_max * self.override, 1e-9)]
+        inp.max_velocity = [max(self._v_now * self.override, 1e-9)]
         inp.control_interface = (ControlInterface.Velocity if self.halted
                                  else ControlInterface.Position)
 
@@ -58,10 +64,27 @@ class PathProfile:
     def standstill(self) -> bool:
         return abs(self.v) < 1e-12 and abs(self._in.current_acceleration[0]) < 1e-9
 
+    def _look_ahead(self) -> None:
+        seg = self.v_segments
+        n = len(seg)
+        if not n:
+            return
+        v = abs(self.v)
+        a, j = self.a_max, self.j_max
+        brake = (v * (v / a + a / j)) * 1.5 + 2.0 / n
+        k0 = min(n - 1, int(self.u * n))
+        k1 = min(n - 1, int((self.u + brake) * n))
+        v_now = min(seg[k0:k1 + 1])
+        if v_now != self._v_now:
+            self._v_now = v_now
+            self._in.max_velocity = [max(v_now * self.override, 1e-9)]
+
     def step(self) -> float:
         """Advance one cycle; returns the new u."""
         if self.finished:
             return self.u
+        if not self.halted:
+            self._look_ahead()
         res = self._rk.update(self._in, self._out)
         if res not in (Result.Working, Result.Finished):
             raise RuntimeError(f"ruckig path profile failed: {res}")

@@ -158,3 +158,30 @@ def test_movej_to_a_pose_and_with_a_configuration() -> None:
                           - np.array(pose[:3])) < 1e-6
     expect(both, ReplyKind.REJECTED, "either joints or a pose")
     expect(wrong, ReplyKind.REJECTED, "configuration")
+
+
+Q_NEAR_WRIST = (0.0, 10.0, 30.0, 40.0, 12.0, 0.0)
+
+
+def test_movel_slows_only_where_a_joint_needs_it(tmp_path: Path) -> None:
+    """A fast line passing the wrist singularity at a distance: J4 limits the speed
+    in the middle only; elsewhere the TCP runs faster, and no joint exceeds its limit."""
+    p0 = ROBOT.forward_pose(Q_NEAR_WRIST)
+    end = (p0[0], p0[1] + 600.0, p0[2], *p0[3:])
+    path = LinePath(ROBOT.pose_to_matrix(p0), ROBOT.pose_to_matrix(end))
+    plan = run_to_end(plan_cartesian(AUTO, path, Q_NEAR_WRIST, 1500.0, None))
+    assert isinstance(plan, CartesianPlan)
+    seg = np.array(plan.limits.v_segments)
+    assert seg.min() < 0.9 * seg.max()  # a local limit, not one speed for the whole path
+    with sim_cell(Q_NEAR_WRIST) as cell:
+        power_on(cell)
+        with Recording(cell, tmp_path / "rec.csv") as rec:
+            done(cell, c.MoveL(pose=end, speed_mm_s=1500.0))
+    rows = rec.rows
+    v = speeds(rows, CMD_Q)
+    assert np.all(np.abs(v) <= np.array(MODEL.max_speed_deg_s))
+    tcp = np.linalg.norm(np.diff(rows[:, 13:16], axis=0), axis=1) / np.diff(rows[:, 0])
+    n = len(tcp)
+    middle = tcp[n // 3: 2 * n // 3].min()
+    assert tcp.max() > 1.15 * middle  # faster away from the slow zone
+    assert max(path.distance_mm(r[13:16]) for r in rows) < 1e-3  # and still on the line

@@ -88,19 +88,36 @@ def test_run_to_the_end_on_simulated_time_with_wait_and_jump() -> None:
         assert np.allclose(cell.status().cmd_joints_deg, START_Q, atol=1e-9)
 
 
-def test_pause_resume_keeps_the_tcp_on_the_line() -> None:
-    start = ROBOT.forward(START_Q)
-    end_pose = _pose_from(START_Q, dx=200.0, dz=-50.0)
+def _line_program(end_pose, speed_mm_s: float):
+    """MoveJ to START_Q, then a MoveL to ``end_pose`` on line 2; and that ideal line."""
     src = (f"MoveJ joints ({_fmt(START_Q)}), 50;\n"
-           f"MoveL ({_fmt(end_pose)}), 100;\n")
-    prog = _program(src)
-    line = LinePath(start, ROBOT.pose_to_matrix(end_pose))
+           f"MoveL ({_fmt(end_pose)}), {speed_mm_s:g};\n")
+    return _program(src), LinePath(ROBOT.forward(START_Q), ROBOT.pose_to_matrix(end_pose))
+
+
+def _started_movel(cell: Cell, prog, progress: float) -> Executor:
+    cell.call(mc.Power(on=True))
+    ex = Executor(cell, prog)
+    ex.run()
+    assert cell.wait_until(lambda s: s.active_command == "MoveL"
+                           and s.progress > progress, 20.0) is not None
+    return ex
+
+
+def _finished_on_the_line(cell: Cell, ex: Executor, line: LinePath, end_pose) -> None:
+    assert ex.wait(30.0) is RunState.IDLE
+    rows = cell.worker.recorder.ring
+    moving = rows[rows[:, -1] == 2]
+    assert max(line.distance_mm(r[13:16]) for r in moving) < 1e-3
+    assert cell.wait_until(  # the servos settle on the end of the line
+        lambda s: math.dist(s.tcp_pose[:3], end_pose[:3]) < 1e-3, 2.0) is not None
+
+
+def test_pause_resume_keeps_the_tcp_on_the_line() -> None:
+    end_pose = _pose_from(START_Q, dx=200.0, dz=-50.0)
+    prog, line = _line_program(end_pose, 100.0)
     with _cell(sim_time=False) as cell:
-        cell.call(mc.Power(on=True))
-        ex = Executor(cell, prog)
-        ex.run()
-        assert cell.wait_until(lambda s: s.active_command == "MoveL"
-                               and s.progress > 0.2, 20.0) is not None
+        ex = _started_movel(cell, prog, 0.2)
         ex.pause()
         assert ex.state is RunState.PAUSED
         assert cell.wait_until(lambda s: s.paused and s.tcp_speed_mm_s < 1e-6, 5.0)
@@ -108,28 +125,14 @@ def test_pause_resume_keeps_the_tcp_on_the_line() -> None:
         time.sleep(0.2)
         assert np.allclose(cell.status().cmd_joints_deg, held)  # really standing
         ex.resume()
-        assert ex.wait(30.0) is RunState.IDLE
-        rows = cell.worker.recorder.ring
-        moving = rows[rows[:, -1] == 2]
-        dev = [line.distance_mm(r[13:16]) for r in moving]
-        assert max(dev) < 1e-3
-        assert cell.wait_until(  # the servos settle on the end of the line
-            lambda s: math.dist(s.tcp_pose[:3], end_pose[:3]) < 1e-3, 2.0) is not None
+        _finished_on_the_line(cell, ex, line, end_pose)
 
 
 def test_stop_then_run_resumes_on_the_path() -> None:
-    start = ROBOT.forward(START_Q)
     end_pose = _pose_from(START_Q, dx=300.0)
-    src = (f"MoveJ joints ({_fmt(START_Q)}), 50;\n"
-           f"MoveL ({_fmt(end_pose)}), 150;\n")
-    prog = _program(src)
-    line = LinePath(start, ROBOT.pose_to_matrix(end_pose))
+    prog, line = _line_program(end_pose, 150.0)
     with _cell(sim_time=False) as cell:
-        cell.call(mc.Power(on=True))
-        ex = Executor(cell, prog)
-        ex.run()
-        assert cell.wait_until(lambda s: s.active_command == "MoveL"
-                               and s.progress > 0.3, 20.0) is not None
+        ex = _started_movel(cell, prog, 0.3)
         ex.stop()
         ex.wait(10.0)
         assert ex.state is RunState.STOPPED
@@ -138,12 +141,7 @@ def test_stop_then_run_resumes_on_the_path() -> None:
         assert line.distance_mm(stopped_at[:3]) < 1e-3
         assert math.dist(stopped_at[:3], end_pose[:3]) > 10.0  # really stopped short
         ex.run()  # resumes the interrupted MoveL on its line
-        assert ex.wait(30.0) is RunState.IDLE
-        rows = cell.worker.recorder.ring
-        moving = rows[rows[:, -1] == 2]
-        assert max(line.distance_mm(r[13:16]) for r in moving) < 1e-3
-        assert cell.wait_until(  # the servos settle on the end of the line
-            lambda s: math.dist(s.tcp_pose[:3], end_pose[:3]) < 1e-3, 2.0) is not None
+        _finished_on_the_line(cell, ex, line, end_pose)
 
 
 def test_single_step_pauses_before_the_next_statement() -> None:

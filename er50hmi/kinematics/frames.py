@@ -16,12 +16,13 @@ import numpy as np
 from er50hmi.kinematics.orientation import matrix_to_pose, pose_to_matrix
 
 
-def invert(t: np.ndarray) -> np.ndarray:
-    """Inverse of a rigid 4x4 transform."""
+def invert(t: np.ndarray | Sequence[Sequence[float]]) -> np.ndarray:
+    """Inverse of a rigid 4x4 (or 3x4) transform."""
+    a = np.asarray(t, dtype=float)
     out = np.eye(4)
-    r = np.asarray(t)[:3, :3]
+    r = a[:3, :3]
     out[:3, :3] = r.T
-    out[:3, 3] = -r.T @ np.asarray(t)[:3, 3]
+    out[:3, 3] = -r.T @ a[:3, 3]
     return out
 
 

@@ -23,6 +23,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from er50hmi.kinematics import solver
+from er50hmi.kinematics.frames import invert
 from er50hmi.kinematics.orientation import matrix_to_euler, matrix_to_pose, pose_to_matrix
 from er50hmi.kinematics.robotfile import RobotModel, load_robot_model
 
@@ -94,6 +95,9 @@ class SingularityDistances:
     shoulder_mm: float   # wrist centre from the joint 1 axis
 
 
+# The closed-form inverse kinematics is for six revolute joints with a spherical wrist.
+DOF = 6
+
 class Robot:
     """An ER50-type robot built from a validated robot file."""
 
@@ -114,10 +118,15 @@ class Robot:
         # The straight-arm angle of joint 3 (elbow singularity), deg.
         self.elbow_stretched_q3_deg = (-self.geometry.phi) * _RAD - self._off_deg[2]
 
+    @property
+    def dof(self) -> int:
+        """The number of joints (axes)."""
+        return DOF
+
     # ---- forward -------------------------------------------------------
     def _theta(self, q_deg: Sequence[float]) -> list[float]:
         off = self._off_deg
-        return [(float(q_deg[i]) + off[i]) * _DEG for i in range(6)]
+        return [(float(q_deg[i]) + off[i]) * _DEG for i in range(DOF)]
 
     def forward_rows(self, q_deg: Sequence[float], tool: np.ndarray | None = None
                      ) -> list[list[float]]:
@@ -174,7 +183,7 @@ class Robot:
     # ---- ranges ----------------------------------------------------------
     def violations(self, q_deg: Sequence[float]) -> tuple[RangeViolation, ...]:
         out = []
-        for i in range(6):
+        for i in range(DOF):
             v = float(q_deg[i])
             if v < self._min[i] - RANGE_TOL_DEG:
                 out.append(RangeViolation(i + 1, v, self._min[i]))
@@ -215,7 +224,7 @@ class Robot:
                q4_hint_deg: float) -> tuple[list[IKSolution], float]:
         m = _rows(t)
         if tool is not None:
-            m = _compose_rows(m, _inverse_transform(tool))
+            m = _compose_rows(m, invert(tool))
         g = self.geometry
         wx, wy, wz = solver.wrist_centre(g, m)
         branches, miss = solver.arm_branches(g, wx, wy, wz)
@@ -264,7 +273,7 @@ class Robot:
         p = tuple(float(v) for v in (near if near is not None else self.model.home_deg))
         m = _rows(t)
         if tool is not None:
-            m = _compose_rows(m, _inverse_transform(tool))
+            m = _compose_rows(m, invert(tool))
         g = self.geometry
         wx, wy, wz = solver.wrist_centre(g, m)
         branches, miss = solver.arm_branches(g, wx, wy, wz)
@@ -349,8 +358,8 @@ class Robot:
             pe = (m[0][3], m[1][3], m[2][3])
         else:
             pe = frames[6][1]
-        jac = np.empty((6, 6))
-        for i in range(6):
+        jac = np.empty((6, DOF))
+        for i in range(DOF):
             z, o = frames[i]
             rx, ry, rz = pe[0] - o[0], pe[1] - o[1], pe[2] - o[2]
             jac[0, i] = z[1] * rz - z[2] * ry
@@ -386,11 +395,11 @@ class Robot:
     def counts_from_axes(self, m_deg: Sequence[float]) -> list[int]:
         """Drive position counts (motor side, after gear and encoder) of axis angles."""
         k = self._counts_per_deg
-        return [round(float(m_deg[i]) * k[i]) for i in range(6)]
+        return [round(float(m_deg[i]) * k[i]) for i in range(DOF)]
 
     def axes_from_counts(self, counts: Sequence[int]) -> np.ndarray:
         k = self._counts_per_deg
-        return np.array([counts[i] / k[i] for i in range(6)])
+        return np.array([counts[i] / k[i] for i in range(DOF)])
 
     # The two conversions the motion cycle uses, on plain floats (no arrays):
     # joint degrees -> axis angles (coupling) -> drive counts, and back.
@@ -411,7 +420,7 @@ class Robot:
                            ) -> tuple[float, ...]:
         """Joint angles seen through the drive counts (the inverse of the above)."""
         k = self._counts_per_deg
-        m = [counts[i] / k[i] for i in range(6)]
+        m = [counts[i] / k[i] for i in range(DOF)]
         if not coupled:
             return tuple(m)
         return (m[0], m[1], m[2], m[3], m[4] + self._r45 * m[3],
@@ -469,14 +478,6 @@ def _compose_rows(m: list[list[float]], tool: np.ndarray | Sequence[Sequence[flo
     return out
 
 
-def _inverse_transform(t: np.ndarray | Sequence[Sequence[float]]) -> np.ndarray:
-    a = np.asarray(t, dtype=float)
-    inv = np.eye(4)
-    inv[:3, :3] = a[:3, :3].T
-    inv[:3, 3] = -a[:3, :3].T @ a[:3, 3]
-    return inv
-
-
 def _batch_ik(robot: Robot, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     g = robot.geometry
     off = robot._off_deg
@@ -491,7 +492,7 @@ def _batch_ik(robot: Robot, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     rho = np.hypot(wx, wy)
     t1f = np.arctan2(wy, wx)
     y1 = wz - g.d1
-    cols: list[list[np.ndarray]] = [[] for _ in range(6)]
+    cols: list[list[np.ndarray]] = [[] for _ in range(DOF)]
     reach_all: list[np.ndarray] = []
     for front in (True, False):
         t1 = t1f if front else np.where(t1f <= 0.0, t1f + np.pi, t1f - np.pi)
@@ -540,11 +541,11 @@ def _batch_ik(robot: Robot, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
                 for j, v in enumerate((t1, t2, t3, t4, -t5 if flip else t5, t6)):
                     cols[j].append(v)
                 reach_all.append(reach)
-    qd = np.empty((n, 8, 6))
+    qd = np.empty((n, 8, DOF))
     rad = 180.0 / math.pi
     lo, hi = robot.min_deg - RANGE_TOL_DEG, robot.max_deg + RANGE_TOL_DEG
     valid = np.stack(reach_all, axis=1)
-    for j in range(6):
+    for j in range(DOF):
         col = np.stack(cols[j], axis=1) * rad - off[j]
         if off[j] != 0.0:
             col = np.remainder(col + 180.0, 360.0) - 180.0

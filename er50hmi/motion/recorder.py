@@ -14,7 +14,9 @@ cmd_z_mm, cmd_a_deg, cmd_b_deg, cmd_c_deg, the same six with act_, line.
 
 from __future__ import annotations
 
+import contextlib
 import os
+import time
 from collections import deque
 from collections.abc import Callable
 from typing import TextIO
@@ -29,6 +31,10 @@ COLUMNS: tuple[str, ...] = (
     "act_x_mm", "act_y_mm", "act_z_mm", "act_a_deg", "act_b_deg", "act_c_deg",
     "line",
 )
+
+# While streaming, check this often (s) that the file is still the one on disk at
+# its path (a removed folder or file would otherwise swallow the rows silently).
+PRESENCE_CHECK_S = 1.0
 
 Row = tuple[float, ...]  # t_s, cmd q1..q6, act q1..q6, line
 PosesFn = Callable[[np.ndarray], np.ndarray]  # (N, 6) joints deg -> (N, 6) poses
@@ -45,6 +51,8 @@ class Recorder:
         self.path = ""
         self.rows_written = 0
         self.error = ""
+        self._inode: tuple[int, int] | None = None
+        self._next_presence_check = 0.0
 
     @property
     def streaming(self) -> bool:
@@ -60,9 +68,17 @@ class Recorder:
                 return f"cannot record to {path}: folder {folder} does not exist"
             f = open(path, "w", encoding="utf-8", newline="")  # noqa: SIM115 - kept open
         except OSError as exc:
-            return f"cannot record to {path}: {exc.strerror}"
-        f.write(",".join(COLUMNS) + "\n")
+            return f"cannot record to {path}: {exc.strerror or exc}"
+        try:
+            f.write(",".join(COLUMNS) + "\n")
+            f.flush()
+            st = os.fstat(f.fileno())
+        except OSError as exc:
+            _close_quietly(f)
+            return f"cannot record to {path}: {exc.strerror or exc}"
         self._file = f
+        self._inode = (st.st_dev, st.st_ino)
+        self._next_presence_check = time.monotonic() + PRESENCE_CHECK_S
         self.path = path
         self.rows_written = 0
         self.error = ""
@@ -101,9 +117,10 @@ class Recorder:
         lines = [fmt % tuple(vals[:-1]) + f",{int(vals[-1])}" for vals in full.tolist()]
         try:
             f.write("\n".join(lines) + "\n")
+            self._check_presence()
         except OSError as exc:
-            self.error = f"recording to {self.path} failed: {exc.strerror}"
-            self._close()
+            self._fail(f"recording to {self.path} failed after {self.rows_written} rows: "
+                       f"{exc.strerror or exc}; the recording is stopped")
             return
         self.rows_written += len(rows)
         if max_rows is None:
@@ -111,17 +128,47 @@ class Recorder:
         else:
             del self._pending[:max_rows]
 
+    def _check_presence(self) -> None:
+        """Raise when the file at our path is gone or is another file now."""
+        now = time.monotonic()
+        if now < self._next_presence_check:
+            return
+        self._next_presence_check = now + PRESENCE_CHECK_S
+        try:
+            st = os.stat(self.path)
+        except OSError as exc:
+            raise OSError(exc.errno, "the file or its folder was removed") from exc
+        if (st.st_dev, st.st_ino) != self._inode:
+            raise OSError(0, "the file was replaced by another")
+
+    def take_error(self) -> str:
+        """The error that stopped the recording since the last call ('' if none)."""
+        err, self.error = self.error, ""
+        return err
+
     def stop(self) -> str:
-        """Write everything still pending and close; returns the path."""
+        """Write everything still pending and close; returns the path ('' if it failed)."""
         path = self.path
         if self._file is not None:
             self.flush()
         if self._file is not None:
-            self._close()
+            try:
+                self._close()
+            except OSError as exc:
+                self.error = f"recording to {path} failed at the end: {exc.strerror or exc}"
+                path = ""
         self.path = ""
         return path
 
+    def _fail(self, message: str) -> None:
+        """Stop streaming after an I/O error; the ring goes on. Never raises."""
+        self.error = message
+        with contextlib.suppress(OSError):
+            self._close()
+        self.path = ""
+
     def _close(self) -> None:
+        """Flush, fsync and close the stream; raises OSError if the data did not make it."""
         f, self._file = self._file, None
         self._pending = []
         if f is None:
@@ -129,6 +176,11 @@ class Recorder:
         try:
             f.flush()
             os.fsync(f.fileno())
-        except OSError:
-            pass
+        finally:
+            _close_quietly(f)
+
+
+def _close_quietly(f: TextIO) -> None:
+    # The buffered rows are lost either way; the caller reports the error.
+    with contextlib.suppress(OSError):
         f.close()

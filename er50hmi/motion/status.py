@@ -8,7 +8,7 @@ immutable snapshot, replaced as a whole (never mutated); :class:`Reply` and
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from enum import Enum
+from enum import Enum, StrEnum
 
 from er50hmi.motion.commands import OperatingMode, SpeedMode
 
@@ -53,6 +53,39 @@ class Reply:
         return self.kind is not ReplyKind.ACCEPTED
 
 
+class ErrorKind(Enum):
+    """Why the group is in ErrorStop: a value to branch on, never parsed from text."""
+
+    NONE = ""
+    EMERGENCY_STOP = "emergency_stop"
+    DRIVE_FAULT = "drive_fault"
+    COMM_LOSS = "comm_loss"
+    DRIVE_DISABLED = "drive_disabled"      # a drive left operation enabled by itself
+    RANGE = "range"                        # safety monitor: a joint command outside its range
+    JOINT_SPEED = "joint_speed"            # safety monitor: a joint commanded too fast
+    MANUAL_SPEED = "manual_speed"          # safety monitor: TCP/flange above the MANUAL cap
+    MOTION = "motion"                      # the active motion could not go on
+    INTERNAL = "internal"                  # a bug in the controller: braked, see the event
+
+
+class EventCode(StrEnum):
+    """The event codes (a ``str`` enum: ``event.code == "estop"`` holds)."""
+
+    ESTOP = "estop"
+    ERROR_STOP = "error_stop"
+    RESET = "reset"
+    MODE = "mode"
+    LEASE = "lease"
+    CLIENT_LOST = "client_lost"
+    CLIENT_BACK = "client_back"
+    MOTION = "motion"
+    BAD_COMMAND = "bad_command"
+    INTERNAL_ERROR = "internal_error"      # an exception in the cycle, with its traceback
+    ILLEGAL_TRANSITION = "illegal_transition"
+    RECORDING = "recording"                # the recording stopped by itself (disk full, ...)
+    WORKER_CRASH = "worker_crash"          # the last resort: the cycle itself ended
+
+
 class Severity(Enum):
     INFO = "info"
     WARNING = "warning"
@@ -65,7 +98,7 @@ class Event:
 
     t_s: float
     severity: Severity
-    code: str
+    code: EventCode
     message: str
 
 
@@ -119,6 +152,7 @@ class Status:
     last_id: int = 0                # the last command id applied
     warnings: tuple[str, ...] = ()  # limit / singularity warnings now
     error: str = ""                 # why the group is in ErrorStop
+    error_kind: ErrorKind = ErrorKind.NONE
     compensation: bool = True
     recording: str = ""
     cycle: CycleInfo = field(default_factory=CycleInfo)

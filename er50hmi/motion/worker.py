@@ -1,87 +1,97 @@
-"""The motion worker: the fixed-period cycle that owns the robot.
+"""The motion worker: the fixed-period cycle that owns the robot, and the command dispatch.
 
-Owns the drives (through a :class:`~er50hmi.fieldbus.bus.DriveBus`), the
-PLCopen group and axis state machines, the operating mode, the motion queue,
-the hold-to-run lease, the emergency stop and the recording. Each cycle:
+Each cycle:
 
-    read drive feedback -> commands -> state machines -> trajectory step ->
-    safety monitors -> write setpoints (joint degrees -> axis counts, here
-    and nowhere else) -> record -> publish status -> plan in the slack.
+    commands -> faults and watchdogs -> power / reset / shutdown progress ->
+    trajectory step -> safety monitor -> write setpoints -> bus exchange ->
+    record -> publish status -> plan in the slack.
+
+The concerns live beside it: the drives (``drives``: CiA 402 sequencing,
+feedback, setpoints, faults), the safety monitor (``safety``), the watchdogs
+(``watchdog``: lease, heartbeat, parent), the tool and user frames
+(``frameset``), jog setup (``jogs``), planning (``scheduler``), the status
+snapshot (``status_builder``) and the PLCopen tables (``plcopen``). This
+module holds the PLCopen group state, the motion in progress and the stops.
+
+Nothing stops the cycle without braking: an exception anywhere in a cycle
+(a handler, a motion's step, a planner, the recorder, the status publish)
+becomes a braking error stop (category 1 ramp, then the drives are disabled)
+with the traceback in an event, and the worker keeps answering commands in
+GroupErrorStop until Reset. Controlword 0 without a ramp is sent only when
+braking itself fails.
 
 The worker knows nothing of Qt or of its transport: it takes commands from a
-:class:`Port` and gives replies, events and status snapshots back to it.
-The same code runs on a real-time grid (``Ticker``) or on simulated time.
+:class:`Port` and gives replies, events and status snapshots back to it. The
+same code runs on a real-time grid (``Ticker``) or on simulated time.
 """
 
 from __future__ import annotations
 
-import math
-import os
+import contextlib
 import threading
 import time
-from collections import deque
-from collections.abc import Callable, Generator
+import traceback
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from typing import Any, Protocol
 
-import numpy as np
-
-from er50hmi.fieldbus.bus import BusInputs, BusOutputs, DriveBus
-from er50hmi.fieldbus.cia402 import (
-    CW_ENABLE_OPERATION,
-    Cia402Master,
-    DriveState,
-    Wish,
-    axis_error_text,
-    state_of,
-)
-from er50hmi.kinematics.frames import Frame
-from er50hmi.kinematics.orientation import matrix_to_pose
+from er50hmi.fieldbus.bus import DriveBus
+from er50hmi.fieldbus.cia402 import Wish
 from er50hmi.kinematics.robot import Robot
 from er50hmi.motion import commands as c
-from er50hmi.motion import guards
-from er50hmi.motion.motions import (
-    CartesianJogMotion,
-    CartesianMotion,
-    DwellMotion,
-    EStopRamp,
-    JointJogMotion,
-    JointLineMotion,
-    Motion,
+from er50hmi.motion import guards, jogs
+from er50hmi.motion.drives import (
+    POWER_TIMEOUT_S,
+    RESET_TIMEOUT_S,
+    DriveSet,
+    OpOutcome,
+    PowerOp,
+    ResetOp,
 )
-from er50hmi.motion.path import ArcPath, LinePath, PathError
-from er50hmi.motion.planner import (
-    CartesianPlan,
-    JointPlan,
-    PlanContext,
-    Rejection,
-    plan_cartesian,
-    plan_movej,
-)
+from er50hmi.motion.frameset import FrameSet
+from er50hmi.motion.motions import EStopRamp, Motion
 from er50hmi.motion.plcopen import MotionEvent, axis_next, group_next
 from er50hmi.motion.recorder import Recorder
 from er50hmi.motion.rt import CycleStats, GcGuard, Ticker
-from er50hmi.motion.speeds import LEASE_TIMEOUT_S, MANUAL_PLAN_SHARE, SPEED_MODES
+from er50hmi.motion.safety import SafetyMonitor
+from er50hmi.motion.scheduler import PlannerBug, PlanScheduler
+from er50hmi.motion.speeds import MANUAL_PLAN_SHARE
 from er50hmi.motion.status import (
     AxisState,
-    CycleInfo,
+    ErrorKind,
     Event,
+    EventCode,
     GroupState,
     Reply,
     ReplyKind,
     Severity,
     Status,
 )
+from er50hmi.motion.status_builder import build_status
+from er50hmi.motion.watchdog import Watchdogs
 
 Joints = tuple[float, ...]
 
-POWER_TIMEOUT_S = 2.0
 # After an emergency stop ramp: the longest wait for the servos to settle.
 ESTOP_SETTLE_S = 0.2
-RESET_TIMEOUT_S = 2.0
-HEARTBEAT_TIMEOUT_S = 0.5
-# Safety monitors allow this much above a limit before they stop the robot.
-SPEED_MONITOR_TOL = 1.02
+# A motion planned from joints farther than this from the commanded ones cannot start.
+START_MISMATCH_DEG = 1e-6
+# Slack work may use this share of the period after the deadline.
+SLACK_SHARE = 0.6
+# On simulated time, write the recording every this many rows.
+SIM_FLUSH_ROWS = 500
+# In real time, format at most this many recording rows in one cycle's slack.
+RT_FLUSH_ROWS = 100
+# Garbage collection: gen 0 when this many objects wait; gen 1 every N cycles in
+# the slack; a full pass at standstill every M cycles (gen 2 holds only what
+# survived since the setup was frozen, so the pass is short).
+GC_MIN_PENDING = 200
+GC_GEN1_EVERY = 500
+GC_FULL_EVERY = 15000
+# The same internal error is reported again at most this often (s of worker time).
+INTERNAL_REPEAT_S = 1.0
+_BRAKING_DISABLES = (ErrorKind.EMERGENCY_STOP, ErrorKind.INTERNAL)
+_STOP_KINDS = (GroupState.STANDBY, GroupState.MOVING, GroupState.HOMING, GroupState.STOPPING)
 
 
 class Port(Protocol):
@@ -106,13 +116,18 @@ class WorkerConfig:
     mode: c.OperatingMode = c.OperatingMode.MANUAL
 
 
-@dataclass
-class _Pending:
-    """A motion command being planned (or waiting for its turn to be planned)."""
+@dataclass(frozen=True)
+class Waiter:
+    """A command answered DONE once the robot stands still (Stop, Abort, Pause)."""
 
-    cmd: c.Command
-    gen: Generator[None, None, Any] | None = None
-    q_start: Joints | None = None
+    id: int
+    command: str
+
+
+@dataclass(frozen=True)
+class ShutdownOp:
+    id: int
+    deadline_s: float
 
 
 class MotionWorker(threading.Thread):
@@ -123,7 +138,7 @@ class MotionWorker(threading.Thread):
         if not 0.001 <= config.period_s <= 0.008:
             raise ValueError(f"cycle period {config.period_s * 1e3:g} ms is outside 1..8 ms")
         self.robot = robot
-        self.bus = bus
+        self.dof = robot.dof
         self.port = port
         self.cfg = config
         self.dt = config.period_s
@@ -133,69 +148,45 @@ class MotionWorker(threading.Thread):
         self.seq = 0
         self.running = True
         self.crashed = ""
-        # drives
-        self.out = BusOutputs()
-        self.inp = BusInputs()
-        self.masters = [Cia402Master() for _ in range(6)]
-        self.wish = Wish.DISABLED
-        self.drive_states: list[DriveState | None] = [None] * 6
-        self.compensation = True
-        # Three counts of the coarsest encoder: below this the actual position is
-        # the setpoint as far as the drives can tell.
-        self._settle_tol_deg = 3.0 / min(robot.counts_per_deg)
-        self.powered = False  # all six drives in operation enabled (set from the feedback)
-        # joints
-        self.act_q: Joints = (0.0,) * 6
-        self.cmd_q: Joints = (0.0,) * 6
-        self.cmd_v: list[float] = [0.0] * 6
-        # state machines
+        self.drives = DriveSet(robot, bus)
+        self.safety = SafetyMonitor(robot, self.dt)
+        self.watch = Watchdogs(config.heartbeat)
+        self.frames = FrameSet(robot)
+        self.plans = PlanScheduler(robot, self.dt, self._emit)
+        self.recorder = Recorder(lambda q: robot.poses_batch(q, self.frames.tool))
+        # commanded joints and their per-cycle velocity
+        self.cmd_q: Joints = (0.0,) * self.dof
+        self.cmd_v: list[float] = [0.0] * self.dof
+        # PLCopen state, mode and the stops
         self.group = GroupState.DISABLED
-        self.axes = [AxisState.DISABLED] * 6
+        self.axes = [AxisState.DISABLED] * self.dof
         self.mode = config.mode
         self.speed_mode = c.SpeedMode.SLOW
         self.override = 1.0
         self.error = ""
-        self.estop: EStopRamp | None = None
+        self.error_kind = ErrorKind.NONE
+        self.brake: EStopRamp | None = None      # category 1 ramp of an e-stop or error stop
+        self.disable_after_brake = False
+        self.disable_at: float | None = None     # drives off at this time (servos settled)
         self.estop_latched = False
-        self.disable_after: float | None = None
         self.stop_held = False
         self.paused = False
-        # frames
-        model = robot.model
-        self.tools: dict[str, np.ndarray | None] = {model.tool_name: None
-                                                     if not any(model.tool_pose)
-                                                     else robot.default_tool}
-        self.tool_name = model.tool_name
-        self.user_frames: dict[str, Frame] = {}
-        self.frame_name = "base"
-        # motion
         self.motion: Motion | None = None
-        self.queue: deque[tuple[c.Command, Motion]] = deque()
-        self.planning: deque[_Pending] = deque()
-        self.plan_end_q: Joints | None = None
-        self.lease_until = -1.0
-        self.heartbeat_until = time.monotonic() + 5.0
-        self.client_lost = False
-        self.parent_pid = os.getppid()
         self.last_id = 0
-        self.shutdown_pending: tuple[int, float] | None = None
-        self.power_pending: tuple[int, bool, float] | None = None
-        self.reset_pending: tuple[int, float] | None = None
-        self.stop_reply: list[tuple[int, str]] = []
-        self.pause_reply: list[int] = []
-        self.warnings: tuple[str, ...] = ()
-        self.recorder = Recorder(lambda q: robot.poses_batch(q, self.tool))
-        self.prev_cmd_tcp: tuple[float, float, float] | None = None
-        self.prev_cmd_flange: tuple[float, float, float] | None = None
+        # operations in progress
+        self.power_op: PowerOp | None = None
+        self.reset_op: ResetOp | None = None
+        self.shutdown_op: ShutdownOp | None = None
+        self.stop_waiters: list[Waiter] = []
+        self.pause_waiters: list[Waiter] = []
         self.latest: Status = Status()
         self._outgoing: list[Reply | Event] = []
-        self._has_plant = callable(getattr(bus, "plant_joints_deg", None))
+        self._last_internal: tuple[str, float] = ("", -1e9)
+        self._handlers: dict[type, Callable[[Any], None]] = {
+            cls: getattr(self, "_on_" + cls.__name__)
+            for cls in c.Command.__subclasses__() if hasattr(self, "_on_" + cls.__name__)}
 
-    # ---- helpers -------------------------------------------------------------
-    @property
-    def tool(self) -> np.ndarray | None:
-        return self.tools.get(self.tool_name)
-
+    # ---- outgoing ------------------------------------------------------------------
     def _emit(self, item: Reply | Event) -> None:
         """Replies and events leave after the cycle's status is published, so a
         client that receives a reply already sees a status that reflects it."""
@@ -210,28 +201,37 @@ class MotionWorker(threading.Thread):
     def _reply(self, cmd: c.Command, kind: ReplyKind, reason: str = "") -> None:
         self._emit(Reply(cmd.id, kind, reason, cmd.type_name))
 
-    def _event(self, severity: Severity, code: str, message: str) -> None:
+    def _reject(self, cmd: c.Command, verdict: guards.Verdict | str) -> None:
+        reason = verdict if isinstance(verdict, str) else verdict.reason
+        self._reply(cmd, ReplyKind.REJECTED, reason)
+
+    def _event(self, severity: Severity, code: EventCode, message: str) -> None:
         self._emit(Event(self.t, severity, code, message))
 
+    # ---- PLCopen ----------------------------------------------------------------------
     def _group_event(self, ev: MotionEvent, jog_axis: int | None = None) -> bool:
+        """Apply a PLCopen event to the group and its axes; an illegal one is reported."""
         nxt = group_next(self.group, ev)
         if nxt is None:
+            self._event(Severity.ERROR, EventCode.ILLEGAL_TRANSITION,
+                        f"PLCopen: {ev.value} is not allowed in {self.group.value}")
             return False
         self.group = nxt
-        for i in range(6):
+        for i in range(self.dof):
             aev = ev
             if ev is MotionEvent.JOG and jog_axis is not None and i != jog_axis:
                 aev = MotionEvent.DONE
             a = axis_next(self.axes[i], aev)
-            if a is not None:
-                self.axes[i] = a
+            if a is None:
+                self._event(Severity.ERROR, EventCode.ILLEGAL_TRANSITION,
+                            f"PLCopen: {aev.value} is not allowed for A{i + 1} in "
+                            f"{self.axes[i].value}")
+                continue
+            self.axes[i] = a
         return True
 
-    def lease_alive(self) -> bool:
-        return self.t <= self.lease_until
-
     def _needs_lease(self) -> str:
-        if self.mode is c.OperatingMode.MANUAL and not self.lease_alive():
+        if self.mode is c.OperatingMode.MANUAL and not self.watch.lease_alive(self.t):
             return "MANUAL mode: hold the enabling (hold-to-run) button"
         return ""
 
@@ -240,68 +240,33 @@ class MotionWorker(threading.Thread):
             return self.robot.model.manual_tcp_speed_max_mm_s * MANUAL_PLAN_SHARE
         return None
 
-    # ---- feedback / setpoints (the one place joint degrees meet counts) -------------
-    def _read_feedback(self) -> None:
-        inp = self.inp
-        self.act_q = self.robot.joints_from_counts(inp.position_actual, self.compensation)
-        enabled = True
-        for i in range(6):
-            st = state_of(inp.statusword[i])
-            self.drive_states[i] = st
-            enabled = enabled and st is DriveState.OPERATION_ENABLED
-        self.powered = enabled
-
-    def _write_setpoints(self) -> None:
-        counts = self.robot.counts_from_joints(self.cmd_q, self.compensation)
-        out = self.out
-        enabled = DriveState.OPERATION_ENABLED
-        steady = self.wish is Wish.ENABLED and self.reset_pending is None
-        for i in range(6):
-            out.target_position[i] = counts[i]
-            master = self.masters[i]
-            if (steady and self.drive_states[i] is enabled
-                    and master.last_controlword == CW_ENABLE_OPERATION):
-                # The common case, without the table lookup: stay in operation enabled.
-                out.controlword[i] = CW_ENABLE_OPERATION
-            else:
-                out.controlword[i] = master.controlword(self.drive_states[i],
-                                                        self._wish_for(i))
-
-    def _wish_for(self, i: int) -> Wish:
-        st = self.drive_states[i]
-        if self.reset_pending is not None and st in (DriveState.FAULT,
-                                                     DriveState.FAULT_REACTION_ACTIVE):
-            return Wish.FAULT_RESET
-        return self.wish
+    def _moving_or_queued(self) -> bool:
+        return self.motion is not None or self.plans.busy
 
     # ---- the cycle ------------------------------------------------------------------
     def run(self) -> None:
         try:
             self._run()
-        except Exception as exc:  # a bug: report it and leave the drives disabled
-            import traceback
-
+        except Exception as exc:  # the loop itself failed: the last resort
             self.crashed = f"motion worker crashed: {exc!r}"
-            self._event(Severity.ERROR, "worker_crash",
+            self._event(Severity.ERROR, EventCode.WORKER_CRASH,
                         self.crashed + "\n" + traceback.format_exc())
-            self.wish = Wish.DISABLED
-            try:
-                for i in range(6):
-                    self.out.controlword[i] = 0
-                self.bus.exchange(self.out, self.dt)
-            except Exception:
-                pass
+            with contextlib.suppress(Exception):
+                self.drives.disable_now(self.dt)
             self.latest = replace(self.latest, error=self.crashed)
-            self.port.publish(self.latest)
-            self._flush_outgoing()
+            try:
+                self.port.publish(self.latest)
+            finally:
+                self._flush_outgoing()
         finally:
-            self.recorder.stop()
-            self.bus.close()
+            try:
+                self.recorder.stop()
+            finally:
+                self.drives.bus.close()
 
     def _run(self) -> None:
-        self.inp = self.bus.open()
-        self._read_feedback()
-        self.cmd_q = self.act_q
+        self.drives.open()
+        self.cmd_q = self.drives.act_q
         self._publish()
         gc_guard = GcGuard(manual=True)
         gc_guard.arm()
@@ -315,77 +280,145 @@ class MotionWorker(threading.Thread):
                     ticker.wait()
                     cmds = self.port.poll()
                 else:
-                    if self._idle():
-                        cmds = self.port.wait(0.05)
-                    else:
-                        cmds = self.port.poll()
+                    cmds = self.port.wait(0.05) if self._idle() else self.port.poll()
                     self.stats.cycles += 1
                 self.t += self.dt
                 self.cycles += 1
-                self._cycle(cmds)
-                self.inp = self.bus.exchange(self.out, self.dt)
-                self._read_feedback()
+                if not self._guarded("cycle", self._cycle, cmds):
+                    self._brake_only()
+                self._guarded("bus exchange", self.drives.exchange, self.dt)
                 self._after_cycle(ticker)
-                gc_guard.collect_young(min_pending=200)
+                self._collect_garbage(gc_guard, ticker)
         finally:
             gc_guard.disarm()
 
+    def _guarded(self, where: str, fn: Callable[..., None], *args: Any) -> bool:
+        """Run one part of the cycle; an exception becomes a braking error stop."""
+        try:
+            fn(*args)
+        except PlannerBug as exc:
+            self._internal_error("the planner", exc.original)
+            return False
+        except Exception as exc:
+            self._internal_error(where, exc)
+            return False
+        return True
+
+    def _internal_error(self, where: str, exc: BaseException) -> None:
+        text = f"internal error in {where}: {type(exc).__name__}: {exc}"
+        self.disable_after_brake = True
+        last, at = self._last_internal
+        if text != last or self.t - at >= INTERNAL_REPEAT_S:
+            self._last_internal = (text, self.t)
+            self._event(Severity.ERROR, EventCode.INTERNAL_ERROR,
+                        text + "\n" + "".join(traceback.format_exception(exc)))
+        try:
+            self._error_stop(ErrorKind.INTERNAL, text)
+        except Exception:
+            self._brake_impossible()
+
+    def _brake_only(self) -> None:
+        """The cycle failed: still brake this cycle, or cut the drives if even that fails."""
+        try:
+            if self.brake is None and self.disable_at is None and self.drives.powered:
+                self.brake = EStopRamp(self.robot, self.cmd_q, self.cmd_v, self.dt)
+            q_prev = self.cmd_q
+            q = self._brake_step(q_prev)
+            self._set_command(q_prev, self.drives.hold_disabled(q))
+            self.drives.write(self.cmd_q)
+        except Exception:
+            self._brake_impossible()
+
+    def _brake_impossible(self) -> None:
+        self.brake = None
+        self.disable_at = None
+        try:
+            self.drives.disable_now(self.dt)
+        except Exception:
+            self.drives.wish = Wish.DISABLED
+
     def _idle(self) -> bool:
         """Simulated time only: nothing moves, nothing waits on time."""
-        return (self.motion is None and not self.queue and not self.planning
-                and self.estop is None and self.disable_after is None
-                and self.power_pending is None
-                and self.reset_pending is None and not self.stop_reply
-                and not self.pause_reply and self.shutdown_pending is None
+        return (self.motion is None and not self.plans.busy and self.brake is None
+                and self.disable_at is None and self.power_op is None
+                and self.reset_op is None and not self.stop_waiters
+                and not self.pause_waiters and self.shutdown_op is None
                 and all(v == 0.0 for v in self.cmd_v)
-                and self._settled())
-
-    def _settled(self) -> bool:
-        """The servos stand on the setpoint (to a few encoder counts) or are off."""
-        tol = self._settle_tol_deg
-        return not self.powered or all(abs(a - b) < tol
-                                       for a, b in zip(self.act_q, self.cmd_q, strict=True))
+                and self.drives.settled(self.cmd_q))
 
     def _cycle(self, cmds: list[c.Command]) -> None:
         for cmd in cmds:
-            self._handle(cmd)
+            # A failing handler brakes the robot; the other commands still get answers.
+            self._guarded(f"the {type(cmd).__name__} command", self._dispatch, cmd)
         self._check_faults()
         self._check_watchdogs()
-        self._progress_power_and_reset()
+        self._progress_power()
+        self._progress_reset()
         self._progress_shutdown()
         q_prev = self.cmd_q
-        q = self._motion_step(q_prev)
+        q = self.drives.hold_disabled(self._motion_target(q_prev))
         q = self._monitor(q_prev, q)
+        self._set_command(q_prev, q)
+        self.drives.write(self.cmd_q)
+
+    def _set_command(self, q_prev: Joints, q: Joints) -> None:
         dt = self.dt
         self.cmd_v = [(b - a) / dt for a, b in zip(q_prev, q, strict=True)]
         self.cmd_q = q
-        self._write_setpoints()
 
     def _after_cycle(self, ticker: Ticker | None) -> None:
-        rec_row = self.recorder.streaming or (self.cycles % self.cfg.publish_every == 0)
-        if rec_row:
-            self._record()
+        """Record, publish, answer, then the slack work; each part on its own, so a
+        failing publish does not hold back the events that say why."""
+        self._guarded("the recorder", self._record)
         if self.cycles % self.cfg.publish_every == 0 or self._outgoing:
-            self._publish()
-        self._flush_outgoing()
+            self._guarded("the status publish", self._publish)
+        self._guarded("the event channel", self._flush_outgoing)
         # Slack work: planning and CSV formatting, only with time to spare.
         budget_end = None
         if ticker is not None:
-            budget_end = ticker.deadline_ns + int(ticker.period_ns * 0.6)
-        self._plan_in_slack(budget_end)
-        if self.recorder.streaming:
+            budget_end = ticker.deadline_ns + int(ticker.period_ns * SLACK_SHARE)
+        self._guarded("the planner", self._plan, budget_end)
+        self._guarded("the recorder", self._write_recording, ticker, budget_end)
+
+    def _record(self) -> None:
+        if self.recorder.streaming or (self.cycles % self.cfg.publish_every == 0):
+            tag = self.motion.tag if self.motion is not None else 0
+            self.recorder.add((self.t, *self.cmd_q, *self.drives.plant_joints(), float(tag)))
+
+    def _plan(self, budget_end_ns: int | None) -> None:
+        self.plans.plan_in_slack(budget_end_ns, cmd_q=self.cmd_q,
+                                 active=self.motion is not None, tool=self.frames.tool,
+                                 manual=self.mode is c.OperatingMode.MANUAL,
+                                 override=self.override)
+
+    def _write_recording(self, ticker: Ticker | None, budget_end_ns: int | None) -> None:
+        rec = self.recorder
+        if rec.streaming:
             if ticker is None:
-                if self.recorder.pending >= 500:
-                    self.recorder.flush()
-            elif time.monotonic_ns() < (budget_end or 0):
-                self.recorder.flush(max_rows=100)
+                if rec.pending >= SIM_FLUSH_ROWS:
+                    rec.flush()
+            elif time.monotonic_ns() < (budget_end_ns or 0):
+                rec.flush(max_rows=RT_FLUSH_ROWS)
+        failed = rec.take_error()
+        if failed:
+            self._event(Severity.ERROR, EventCode.RECORDING, failed)
+
+    def _collect_garbage(self, gc_guard: GcGuard, ticker: Ticker | None) -> None:
+        gc_guard.collect_young(min_pending=GC_MIN_PENDING)
+        in_slack = ticker is None or time.monotonic_ns() < (
+            ticker.deadline_ns + int(ticker.period_ns * SLACK_SHARE))
+        if self.cycles % GC_GEN1_EVERY == 0 and in_slack:
+            gc_guard.collect_young(generation=1)
+        if (self.cycles % GC_FULL_EVERY == 0 and self.motion is None and self.brake is None
+                and not self.plans.busy):
+            gc_guard.collect_full()
 
     # ---- commands ---------------------------------------------------------------------
-    def _handle(self, cmd: c.Command) -> None:
+    def _dispatch(self, cmd: object) -> None:
         if not isinstance(cmd, c.Command):
-            self._event(Severity.ERROR, "bad_command", f"not a command: {cmd!r}"[:200])
+            self._event(Severity.ERROR, EventCode.BAD_COMMAND, f"not a command: {cmd!r}"[:200])
             return
-        handler: Callable[[Any], None] | None = getattr(self, "_on_" + cmd.type_name, None)
+        handler = self._handlers.get(type(cmd))
         if handler is None:
             self._reply(cmd, ReplyKind.REJECTED, f"unknown command {cmd.type_name}")
             return
@@ -395,62 +428,59 @@ class MotionWorker(threading.Thread):
             return
         if not isinstance(cmd, c.Heartbeat | c.HoldToRun):
             self.last_id = cmd.id
-        handler(cmd)
-
-
-    def _reject(self, cmd: c.Command, verdict: guards.Verdict | str) -> None:
-        reason = verdict if isinstance(verdict, str) else verdict.reason
-        self._reply(cmd, ReplyKind.REJECTED, reason)
+        try:
+            handler(cmd)
+        except Exception:
+            self._reply(cmd, ReplyKind.REJECTED,
+                        f"internal error while handling {cmd.type_name}: the robot is braking")
+            raise
 
     def _on_Heartbeat(self, cmd: c.Heartbeat) -> None:
-        self.heartbeat_until = time.monotonic() + HEARTBEAT_TIMEOUT_S
-        if self.client_lost:
-            self.client_lost = False
-            self._event(Severity.INFO, "client_back", "client heartbeat is back")
+        if self.watch.heartbeat():
+            self._event(Severity.INFO, EventCode.CLIENT_BACK, "client heartbeat is back")
 
     def _on_HoldToRun(self, cmd: c.HoldToRun) -> None:
-        d = min(LEASE_TIMEOUT_S, max(0.0, float(cmd.duration_s)))
-        self.lease_until = self.t + d
+        self.watch.renew_lease(self.t, float(cmd.duration_s))
 
     def _on_Power(self, cmd: c.Power) -> None:
-        v = guards.can_power(self._build_status(), cmd.on)
+        v = guards.can_power(self._status_now(), cmd.on)
         if not v:
             return self._reject(cmd, v)
         self._reply(cmd, ReplyKind.ACCEPTED)
         if cmd.on:
-            self.wish = Wish.ENABLED
+            self.drives.wish = Wish.ENABLED
         else:
-            self.wish = Wish.DISABLED
+            self.drives.wish = Wish.DISABLED
             self._group_event(MotionEvent.POWER_OFF)
-        self.power_pending = (cmd.id, cmd.on, self.t + POWER_TIMEOUT_S)
+        self.power_op = PowerOp(cmd.id, cmd.on, self.t + POWER_TIMEOUT_S)
 
     def _on_Reset(self, cmd: c.Reset) -> None:
-        v = guards.can_reset(self._build_status())
+        v = guards.can_reset(self._status_now())
         if not v:
             return self._reject(cmd, v)
-        if self.estop is not None or self.disable_after is not None:
-            return self._reject(cmd, "the emergency stop is still braking: reset when the "
-                                     "robot stands still and the drives are off")
+        if self.brake is not None or self.disable_at is not None:
+            return self._reject(cmd, "the robot is still braking: reset when it stands still "
+                                     "and the drives are off")
         self._reply(cmd, ReplyKind.ACCEPTED)
-        self.reset_pending = (cmd.id, self.t + RESET_TIMEOUT_S)
+        self.reset_op = ResetOp(cmd.id, self.t + RESET_TIMEOUT_S)
+        self.drives.fault_reset = True
 
     def _on_SetMode(self, cmd: c.SetMode) -> None:
-        v = guards.can_set_mode(self._build_status(), cmd.mode)
+        v = guards.can_set_mode(self._status_now(), cmd.mode)
         if not v:
             return self._reject(cmd, v)
         self.mode = cmd.mode
-        self.lease_until = -1.0
-        self._event(Severity.INFO, "mode", f"operating mode {cmd.mode.value}")
+        self.watch.drop_lease()
+        self._event(Severity.INFO, EventCode.MODE, f"operating mode {cmd.mode.value}")
         self._reply(cmd, ReplyKind.DONE)
 
     def _on_SetOverride(self, cmd: c.SetOverride) -> None:
-        p = float(cmd.percent)
-        if not (math.isfinite(p) and 1.0 <= p <= 100.0):
+        if not 1.0 <= float(cmd.percent) <= 100.0:
             return self._reject(cmd, f"override {cmd.percent} % is outside 1..100 %")
-        self.override = p / 100.0
+        self.override = float(cmd.percent) / 100.0
         if self.motion is not None:
             self.motion.set_override(self.override)
-        for _, m in self.queue:
+        for m in self.plans.motions():
             m.set_override(self.override)
         self._reply(cmd, ReplyKind.DONE)
 
@@ -459,108 +489,63 @@ class MotionWorker(threading.Thread):
         self._reply(cmd, ReplyKind.DONE)
 
     def _on_DefineFrame(self, cmd: c.DefineFrame) -> None:
-        name = cmd.name.strip()
-        if not name or name in ("base", "tool"):
-            return self._reject(cmd, f"frame name {cmd.name!r} is reserved or empty")
-        if len(cmd.pose) != 6 or not all(math.isfinite(float(v)) for v in cmd.pose):
-            return self._reject(cmd, f"frame {name}: pose needs 6 finite values")
-        frame = Frame(name, cmd.kind, tuple(float(v) for v in cmd.pose),  # type: ignore[arg-type]
-                      self.robot.convention)
-        if cmd.kind == "tool":
-            if name == self.tool_name:
-                if self.motion is not None or self.queue or self.planning:
-                    return self._reject(cmd, "the active tool cannot change while moving")
-                self._tool_changing()
-            self.tools[name] = frame.matrix
-        elif cmd.kind == "user":
-            self.user_frames[name] = frame
-        else:
-            return self._reject(cmd, f"frame kind must be tool or user, not {cmd.kind!r}")
+        replaces_tool = cmd.kind == "tool" and cmd.name.strip() == self.frames.tool_name
+        if replaces_tool and self._moving_or_queued():
+            return self._reject(cmd, "the active tool cannot change while moving")
+        why = self.frames.define(cmd.name, cmd.kind, cmd.pose)
+        if why:
+            return self._reject(cmd, why)
+        if replaces_tool:
+            self._tool_changed()
         self._reply(cmd, ReplyKind.DONE)
 
     def _on_SelectFrame(self, cmd: c.SelectFrame) -> None:
-        if cmd.name not in ("base", "tool") and cmd.name not in self.user_frames:
-            known = ", ".join(["base", "tool", *self.user_frames])
-            return self._reject(cmd, f"no frame {cmd.name!r} (known: {known})")
         if self.motion is not None and self.motion.continuous:
             return self._reject(cmd, "the jog frame cannot change during a jog")
-        self.frame_name = cmd.name
+        why = self.frames.select_frame(cmd.name)
+        if why:
+            return self._reject(cmd, why)
         self._reply(cmd, ReplyKind.DONE)
 
     def _on_SelectTool(self, cmd: c.SelectTool) -> None:
-        if cmd.name not in self.tools:
-            return self._reject(cmd, f"no tool {cmd.name!r} (known: {', '.join(self.tools)})")
-        if self.motion is not None or self.queue or self.planning:
+        if cmd.name in self.frames.tools and self._moving_or_queued():
             return self._reject(cmd, "the tool can only change at standstill with no motion queued")
-        self._tool_changing()
-        self.tool_name = cmd.name
+        why = self.frames.select_tool(cmd.name)
+        if why:
+            return self._reject(cmd, why)
+        self._tool_changed()
         self._reply(cmd, ReplyKind.DONE)
 
-    def _tool_changing(self) -> None:
-        """Before the TCP changes meaning: rows so far keep their tool, the speed
-        monitor starts afresh (the TCP 'moves' by the tool change, the robot does not)."""
+    def _tool_changed(self) -> None:
+        """The TCP changed meaning: rows so far keep their tool, the speed monitor
+        starts afresh (the TCP 'moves' by the tool change, the robot does not)."""
         self.recorder.flush()
-        self.prev_cmd_tcp = self.prev_cmd_flange = None
+        self.safety.restart_speed_watch()
+
+    def _jog_setup(self) -> jogs.JogSetup:
+        return jogs.JogSetup(self.robot, self.cmd_q, self.dt, self.speed_mode,
+                             self._manual_cap(), self.frames.tool)
 
     def _jog_refusal(self, verdict: guards.Verdict, direction: int) -> str:
         """Why a jog may not start ('' when it may): guard, direction, lease."""
         if not verdict:
             return verdict.reason
-        if direction not in (1, -1):
-            return f"jog direction must be +1 or -1, not {direction}"
-        return self._needs_lease()
+        return jogs.direction_refusal(direction) or self._needs_lease()
 
     def _on_JogJoint(self, cmd: c.JogJoint) -> None:
-        why = self._jog_refusal(guards.can_jog(self._build_status(), cmd.axis), cmd.direction)
-        if why:
-            return self._reject(cmd, why)
-        i = cmd.axis - 1
-        lo, hi = self.robot.model.min_deg[i], self.robot.model.max_deg[i]
-        q = self.cmd_q[i]
-        if (cmd.direction > 0 and q >= hi - 0.05) or (cmd.direction < 0 and q <= lo + 0.05):
-            return self._reject(cmd, f"J{cmd.axis} is at its range limit "
-                                     f"{hi if cmd.direction > 0 else lo:g} deg")
-        speed = self.robot.model.max_speed_deg_s[i] * SPEED_MODES[self.speed_mode].joint_percent
-        motion = JointJogMotion(cmd.id, self.robot, cmd.axis, cmd.direction, speed / 100.0,
-                                self.cmd_q, self.dt, self._manual_cap(), self.tool)
-        self._start_continuous(cmd, motion, jog_axis=i)
+        why = self._jog_refusal(guards.can_jog(self._status_now(), cmd.axis), cmd.direction)
+        motion = why or jogs.joint_jog(self._jog_setup(), cmd)
+        if isinstance(motion, str):
+            return self._reject(cmd, motion)
+        self._start_continuous(cmd, motion, jog_axis=cmd.axis - 1)
 
     def _on_JogCartesian(self, cmd: c.JogCartesian) -> None:
-        why = self._jog_refusal(guards.can_jog_cartesian(self._build_status(), cmd.axis),
+        why = self._jog_refusal(guards.can_jog_cartesian(self._status_now(), cmd.axis),
                                 cmd.direction)
-        if why:
-            return self._reject(cmd, why)
-        sd = self.robot.singularity(self.cmd_q)
-        thr = self.robot.model.singularity
-        if sd.wrist_deg < thr.wrist_stop_deg * 2:
-            return self._reject(cmd, f"the wrist is singular (J5 = {self.cmd_q[4]:.2f} deg): "
-                                     "Cartesian jog is not possible here; jog J5 away from "
-                                     "0 first (joint jog)")
-        if sd.elbow_deg < thr.elbow_stop_deg * 2:
-            return self._reject(cmd, f"the arm is stretched (elbow singularity, J3 = "
-                                     f"{self.cmd_q[2]:.2f} deg): jog J3 away first")
-        if sd.shoulder_mm < thr.shoulder_stop_mm * 2:
-            return self._reject(cmd, "the wrist centre is on the J1 axis (shoulder "
-                                     "singularity): jog J2 or J3 away first")
-        rotational = cmd.axis in (c.CartesianAxis.A, c.CartesianAxis.B, c.CartesianAxis.C)
-        jog = SPEED_MODES[self.speed_mode]
-        cap = self._manual_cap()
-        if rotational:
-            speed = jog.angular_deg_s
-            tool = self.tool
-            if cap is not None and tool is not None:
-                arm = float(np.linalg.norm(tool[:3, 3]))
-                if arm > 1e-6:
-                    speed = min(speed, math.degrees(cap / arm))
-        else:
-            speed = jog.linear_mm_s if cap is None else min(jog.linear_mm_s, cap)
-        tool_frame = self.frame_name == "tool"
-        if self.frame_name in self.user_frames:
-            frame_rot = self.user_frames[self.frame_name].matrix[:3, :3].tolist()
-        else:
-            frame_rot = np.eye(3).tolist()
-        motion = CartesianJogMotion(cmd.id, self.robot, cmd.axis, cmd.direction, frame_rot,
-                                    tool_frame, speed, self.cmd_q, self.dt, self.tool, cap)
+        motion = why or jogs.cartesian_jog(self._jog_setup(), cmd, self.frames.jog_rotation(),
+                                           self.frames.jog_in_tool)
+        if isinstance(motion, str):
+            return self._reject(cmd, motion)
         self._start_continuous(cmd, motion)
 
     def _start_continuous(self, cmd: c.Command, motion: Motion, jog_axis: int | None = None
@@ -575,20 +560,19 @@ class MotionWorker(threading.Thread):
             self.motion.release()
         self._reply(cmd, ReplyKind.DONE)
 
-    def _motion_guard(self, cmd: c.Command) -> str:
-        s = self._build_status()
-        v = guards.can_home(s) if isinstance(cmd, c.Home) else guards.can_move(s)
-        if not v:
-            return v.reason
-        if isinstance(cmd, c.Home) and (self.planning or self.queue or self.motion):
-            return "homing needs the group at standstill with no motion queued"
-        return self._needs_lease()
-
     def _queue_motion(self, cmd: c.Command) -> None:
-        bad = self._motion_guard(cmd)
-        if bad:
-            return self._reject(cmd, bad)
-        self.planning.append(_Pending(cmd))
+        s = self._status_now()
+        home = isinstance(cmd, c.Home)
+        v = guards.can_home(s) if home else guards.can_move(s)
+        if not v:
+            return self._reject(cmd, v)
+        if home and self._moving_or_queued():
+            return self._reject(cmd, "homing needs the group at standstill with no motion "
+                                     "queued")
+        lease = self._needs_lease()
+        if lease:
+            return self._reject(cmd, lease)
+        self.plans.submit(cmd)
 
     _on_MoveJ = _queue_motion
     _on_MoveL = _queue_motion
@@ -597,14 +581,14 @@ class MotionWorker(threading.Thread):
     _on_Home = _queue_motion
 
     def _on_Stop(self, cmd: c.Stop) -> None:
-        v = guards.can_stop(self._build_status())
+        v = guards.can_stop(self._status_now())
         if not v:
             return self._reject(cmd, v)
         self._reply(cmd, ReplyKind.ACCEPTED)
         self.stop_held = True
         self._group_event(MotionEvent.STOP)
         self._abort_all("aborted by MC_Stop", keep_active=True)
-        self.stop_reply.append((cmd.id, cmd.type_name))
+        self.stop_waiters.append(Waiter(cmd.id, cmd.type_name))
 
     def _on_ReleaseStop(self, cmd: c.ReleaseStop) -> None:
         if not self.stop_held:
@@ -613,17 +597,17 @@ class MotionWorker(threading.Thread):
         self._reply(cmd, ReplyKind.DONE)
 
     def _on_Pause(self, cmd: c.Pause) -> None:
-        v = guards.can_pause(self._build_status())
+        v = guards.can_pause(self._status_now())
         if not v:
             return self._reject(cmd, v)
         self._reply(cmd, ReplyKind.ACCEPTED)
         self.paused = True
         if self.motion is not None:
             self.motion.halt()
-        self.pause_reply.append(cmd.id)
+        self.pause_waiters.append(Waiter(cmd.id, cmd.type_name))
 
     def _on_Resume(self, cmd: c.Resume) -> None:
-        v = guards.can_resume(self._build_status())
+        v = guards.can_resume(self._status_now())
         if not v:
             return self._reject(cmd, v)
         lease = self._needs_lease()
@@ -637,14 +621,14 @@ class MotionWorker(threading.Thread):
     def _on_Abort(self, cmd: c.Abort) -> None:
         self._reply(cmd, ReplyKind.ACCEPTED)
         self._abort_all("aborted", keep_active=True)
-        self.stop_reply.append((cmd.id, cmd.type_name))
+        self.stop_waiters.append(Waiter(cmd.id, cmd.type_name))
 
     def _on_EmergencyStop(self, cmd: c.EmergencyStop) -> None:
-        self._emergency_stop("emergency stop")
+        self._error_stop(ErrorKind.EMERGENCY_STOP, "emergency stop")
         self._reply(cmd, ReplyKind.DONE)
 
     def _on_StartRecording(self, cmd: c.StartRecording) -> None:
-        err = self.recorder.start(cmd.path)
+        err = self.recorder.start(str(cmd.path))
         if err:
             return self._reject(cmd, err)
         self._reply(cmd, ReplyKind.DONE)
@@ -653,33 +637,24 @@ class MotionWorker(threading.Thread):
         if not self.recorder.streaming:
             return self._reject(cmd, "not recording")
         path = self.recorder.stop()
+        failed = self.recorder.take_error()
+        if failed:
+            return self._reply(cmd, ReplyKind.FAILED, failed)
         self._reply(cmd, ReplyKind.DONE, path)
 
     def _on_InjectFault(self, cmd: c.InjectFault) -> None:
-        bus: Any = self.bus
-        i = cmd.axis - 1
-        if not 0 <= i < 6:
-            return self._reject(cmd, f"no axis {cmd.axis}: axes are 1 to 6")
-        fn = {"drive_fault": "inject_drive_fault", "following_error": "inject_following_error",
-              "comm_loss": "inject_comm_loss", "comm_restore": "clear_comm_loss"}.get(cmd.kind)
-        if fn is None or not hasattr(bus, fn):
-            return self._reject(cmd, f"fault injection {cmd.kind!r} is not available on "
-                                     f"the {getattr(bus, 'name', 'bus')}")
-        if cmd.kind == "comm_loss":
-            bus.inject_comm_loss()
-        elif cmd.kind == "comm_restore":
-            bus.clear_comm_loss()
-        else:
-            getattr(bus, fn)(i)
+        why = self.drives.inject(cmd.kind, cmd.axis)
+        if why:
+            return self._reject(cmd, why)
         self._reply(cmd, ReplyKind.DONE)
 
     def _on_SetCompensation(self, cmd: c.SetCompensation) -> None:
-        if any(s is DriveState.OPERATION_ENABLED for s in self.drive_states):
+        if self.drives.any_enabled:
             return self._reject(cmd, "switch the power off before changing the coupling "
                                      "compensation (the setpoints would jump)")
-        self.compensation = bool(cmd.enabled)
-        self._read_feedback()
-        self.cmd_q = self.act_q
+        self.drives.compensation = bool(cmd.enabled)
+        self.drives.read()
+        self.cmd_q = self.drives.act_q
         self._reply(cmd, ReplyKind.DONE)
 
     def _on_ResetCycleStats(self, cmd: c.ResetCycleStats) -> None:
@@ -690,32 +665,68 @@ class MotionWorker(threading.Thread):
         """Brake whatever moves, disable the drives, then leave the cycle."""
         if self.motion is not None or self.group is GroupState.MOVING:
             self._finish_motion(failed="controller shut down", transition=False)
-            self.estop = EStopRamp(self.robot, self.cmd_q, self.cmd_v, self.dt)
+            self.brake = EStopRamp(self.robot, self.cmd_q, self.cmd_v, self.dt)
         self._abort_all("controller shut down", keep_active=False)
         self._reply(cmd, ReplyKind.ACCEPTED)
-        self.shutdown_pending = (cmd.id, self.t + POWER_TIMEOUT_S)
+        self.shutdown_op = ShutdownOp(cmd.id, self.t + POWER_TIMEOUT_S)
 
-
+    # ---- operations in progress -----------------------------------------------------------
     def _progress_shutdown(self) -> None:
-        if self.shutdown_pending is None or self.estop is not None:
+        op = self.shutdown_op
+        if op is None or self.brake is not None:
             return
-        sid, deadline = self.shutdown_pending
-        self.wish = Wish.DISABLED
-        if self.t > deadline or not any(s is DriveState.OPERATION_ENABLED
-                                        for s in self.drive_states):
-            self._emit(Reply(sid, ReplyKind.DONE, "", "Shutdown"))
+        self.drives.wish = Wish.DISABLED
+        if self.t > op.deadline_s or not self.drives.any_enabled:
+            self._emit(Reply(op.id, ReplyKind.DONE, "", "Shutdown"))
             self.running = False
 
-    # ---- aborting -----------------------------------------------------------------------
+    def _progress_power(self) -> None:
+        op = self.power_op
+        if op is None:
+            return
+        outcome, why = self.drives.power_outcome(op, self.t)
+        if outcome is OpOutcome.PENDING:
+            return
+        self.power_op = None
+        if outcome is OpOutcome.DONE and op.on:
+            self.cmd_q = self.drives.act_q
+            self._group_event(MotionEvent.POWER_ON)
+        self._emit(Reply(op.id, ReplyKind.DONE if outcome is OpOutcome.DONE
+                         else ReplyKind.FAILED, why, "Power"))
+
+    def _progress_reset(self) -> None:
+        op = self.reset_op
+        if op is None:
+            return
+        outcome, why = self.drives.reset_outcome(op, self.t)
+        if outcome is OpOutcome.PENDING:
+            return
+        self.reset_op = None
+        self.drives.fault_reset = False
+        if outcome is OpOutcome.FAILED:
+            self._emit(Reply(op.id, ReplyKind.FAILED, why, "Reset"))
+            return
+        self.estop_latched = False
+        self.brake = None
+        self.error = ""
+        self.error_kind = ErrorKind.NONE
+        powered = self.drives.powered
+        if powered:
+            self._group_event(MotionEvent.RESET_POWERED)
+        else:
+            self.drives.wish = Wish.DISABLED
+            self._group_event(MotionEvent.RESET_UNPOWERED if self.group is GroupState.ERROR_STOP
+                              else MotionEvent.POWER_OFF)
+        # A reset never moves: the setpoint is where the robot is.
+        self.cmd_q = self.drives.act_q
+        self._emit(Reply(op.id, ReplyKind.DONE, "", "Reset"))
+        self._event(Severity.INFO, EventCode.RESET,
+                    "error reset: " + ("robot at standstill" if powered else "drives disabled"))
+
+    # ---- aborting and stopping ----------------------------------------------------------------
     def _abort_all(self, reason: str, keep_active: bool) -> None:
         """Reject what is being planned, fail what is queued, halt the active motion."""
-        for p in self.planning:
-            self._reply(p.cmd, ReplyKind.REJECTED, reason)
-        self.planning.clear()
-        for qc, _ in self.queue:
-            self._reply(qc, ReplyKind.FAILED, reason)
-        self.queue.clear()
-        self.plan_end_q = None
+        self.plans.abort(reason)
         self.paused = False
         if self.motion is not None:
             self.motion.halt()
@@ -723,30 +734,33 @@ class MotionWorker(threading.Thread):
             if not keep_active:
                 self._finish_motion(failed=reason)
 
-    def _emergency_stop(self, reason: str) -> None:
-        first = not self.estop_latched
-        self.estop_latched = True
-        self.stop_held = False
-        if self.motion is not None:
-            self._finish_motion(failed=reason, transition=False)
-        self._abort_all(reason, keep_active=False)
-        self.estop = EStopRamp(self.robot, self.cmd_q, self.cmd_v, self.dt)
-        self.error = reason
-        self._group_event(MotionEvent.ERROR)
-        if first:
-            self._event(Severity.ERROR, "estop", f"{reason}: braking, drives will be disabled")
+    def _error_stop(self, kind: ErrorKind, reason: str) -> None:
+        """GroupErrorStop: abort everything and brake (category 1 ramp).
 
-    def _error_stop(self, reason: str) -> None:
-        """Any axis error: GroupErrorStop, abort everything, brake what still can."""
-        if self.group is GroupState.ERROR_STOP and self.error:
+        The emergency stop latches and disables the drives once braked; so does
+        an internal error (the controller's state is not to be trusted)."""
+        estop = kind is ErrorKind.EMERGENCY_STOP
+        if estop:
+            first = not self.estop_latched
+            self.estop_latched = True
+            self.stop_held = False
+        elif self.group is GroupState.ERROR_STOP and self.error:
             return
         self.error = reason
+        self.error_kind = kind
+        self.disable_after_brake = self.disable_after_brake or kind in _BRAKING_DISABLES
         if self.motion is not None:
             self._finish_motion(failed=reason, transition=False)
         self._abort_all(reason, keep_active=False)
-        self.estop = EStopRamp(self.robot, self.cmd_q, self.cmd_v, self.dt)
-        self._group_event(MotionEvent.ERROR)
-        self._event(Severity.ERROR, "error_stop", reason)
+        self.brake = EStopRamp(self.robot, self.cmd_q, self.cmd_v, self.dt)
+        if self.group is not GroupState.ERROR_STOP:
+            self._group_event(MotionEvent.ERROR)
+        if estop:
+            if first:
+                self._event(Severity.ERROR, EventCode.ESTOP,
+                            f"{reason}: braking, drives will be disabled")
+        else:
+            self._event(Severity.ERROR, EventCode.ERROR_STOP, reason)
 
     def _finish_motion(self, failed: str = "", transition: bool = True) -> None:
         m = self.motion
@@ -757,160 +771,97 @@ class MotionWorker(threading.Thread):
             self._emit(Reply(m.id, ReplyKind.FAILED, failed, m.kind))
         else:
             self._emit(Reply(m.id, ReplyKind.DONE, m.warning, m.kind))
-        if m.warning and not failed:
-            self._event(Severity.WARNING, "motion", m.warning)
-        if transition and not self.queue:
+            if m.warning:
+                self._event(Severity.WARNING, EventCode.MOTION, m.warning)
+        if transition and not self.plans.queue:
             self._group_event(MotionEvent.DONE)
 
     # ---- monitors ------------------------------------------------------------------------
     def _check_faults(self) -> None:
-        inp = self.inp
-        if not inp.link_ok:
-            if self.wish is not Wish.DISABLED or self.group is not GroupState.DISABLED:
-                self._error_stop(f"communication lost: {inp.link_error or 'no frames'}")
+        d = self.drives
+        expect_powered = self.group in _STOP_KINDS and self.power_op is None
+        fault = d.fault(expect_powered)
+        if fault is None:
             return
-        for i in range(6):
-            st = self.drive_states[i]
-            if st in (DriveState.FAULT, DriveState.FAULT_REACTION_ACTIVE):
-                if self.reset_pending is None:
-                    self._error_stop(f"drive fault {axis_error_text(i, inp.error_code[i])}")
-                return
-        if (self.group in (GroupState.STANDBY, GroupState.MOVING, GroupState.HOMING,
-                           GroupState.STOPPING) and self.wish is Wish.ENABLED
-                and self.power_pending is None and not self.powered):
-            bad = [i + 1 for i in range(6)
-                   if self.drive_states[i] is not DriveState.OPERATION_ENABLED]
-            self._error_stop(f"drive A{bad[0]} left operation enabled "
-                             f"({self.drive_states[bad[0] - 1]})")
+        if (fault.kind is ErrorKind.COMM_LOSS and d.wish is Wish.DISABLED
+                and self.group is GroupState.DISABLED):
+            return  # nothing is on: nothing to stop
+        self._error_stop(fault.kind, fault.message)
 
     def _check_watchdogs(self) -> None:
-        if self.motion is not None and self.motion.continuous and not self.lease_alive():
-            if not self.motion.released:
-                self.motion.release()
-                self._event(Severity.WARNING, "lease", "hold-to-run released: jog stopping")
-        elif (self.motion is not None and self.mode is c.OperatingMode.MANUAL
-              and not self.lease_alive() and not self.motion.halted):
-            self.motion.halt()
+        m = self.motion
+        lease_alive = self.watch.lease_alive(self.t)
+        if m is not None and m.continuous and not lease_alive:
+            if not m.released:
+                m.release()
+                self._event(Severity.WARNING, EventCode.LEASE,
+                            "hold-to-run released: jog stopping")
+        elif (m is not None and self.mode is c.OperatingMode.MANUAL and not lease_alive
+              and not m.halted):
+            m.halt()
             self.paused = True
-            self._event(Severity.WARNING, "lease",
+            self._event(Severity.WARNING, EventCode.LEASE,
                         "hold-to-run released: motion paused on its path (resume to continue)")
-        if self.cfg.heartbeat:
-            now = time.monotonic()
-            if now > self.heartbeat_until and not self.client_lost:
-                self.client_lost = True
-                self._event(Severity.ERROR, "client_lost",
-                            "client heartbeat lost: all motion stopped")
-                self._abort_all("client lost", keep_active=True)
-            gone = self.client_lost and os.getppid() != self.parent_pid
-            if gone and self.motion is None and self.estop is None:
-                # The client process is gone for good: stop, disable, leave.
-                self.wish = Wish.DISABLED
-                if not any(s is DriveState.OPERATION_ENABLED for s in self.drive_states):
-                    self.running = False
+        if self.watch.client_newly_lost():
+            self._event(Severity.ERROR, EventCode.CLIENT_LOST,
+                        "client heartbeat lost: all motion stopped")
+            self._abort_all("client lost", keep_active=True)
+        if self.watch.client_gone() and self.motion is None and self.brake is None:
+            # The client process is gone for good: stop, disable, leave.
+            self.drives.wish = Wish.DISABLED
+            if not self.drives.any_enabled:
+                self.running = False
 
-    def _progress_power_and_reset(self) -> None:
-        if self.power_pending is not None:
-            pid, on, deadline = self.power_pending
-            if on and self.powered:
-                self.power_pending = None
-                self.cmd_q = self.act_q
-                self._group_event(MotionEvent.POWER_ON)
-                self._emit(Reply(pid, ReplyKind.DONE, "", "Power"))
-            elif not on and all(s in (DriveState.SWITCH_ON_DISABLED,
-                                      DriveState.NOT_READY_TO_SWITCH_ON, DriveState.FAULT)
-                                for s in self.drive_states):
-                self.power_pending = None
-                self._emit(Reply(pid, ReplyKind.DONE, "", "Power"))
-            elif self.t > deadline:
-                self.power_pending = None
-                bad = [f"A{i + 1} {s.value if s else 'unknown'}"
-                       for i, s in enumerate(self.drive_states)
-                       if s is not (DriveState.OPERATION_ENABLED if on
-                                    else DriveState.SWITCH_ON_DISABLED)]
-                self.wish = Wish.DISABLED
-                self._emit(Reply(pid, ReplyKind.FAILED,
-                                     f"drives did not {'enable' if on else 'disable'} within "
-                                     f"{POWER_TIMEOUT_S:g} s: {', '.join(bad)}", "Power"))
-        if self.reset_pending is not None:
-            rid, deadline = self.reset_pending
-            faulted = [i for i, s in enumerate(self.drive_states)
-                       if s in (DriveState.FAULT, DriveState.FAULT_REACTION_ACTIVE)]
-            if not faulted and self.inp.link_ok:
-                self.reset_pending = None
-                self.estop_latched = False
-                self.estop = None
-                self.error = ""
-                if self.powered:
-                    self._group_event(MotionEvent.RESET_POWERED)
-                else:
-                    self.wish = Wish.DISABLED
-                    if self.group is GroupState.ERROR_STOP:
-                        self._group_event(MotionEvent.RESET_UNPOWERED)
-                    else:
-                        self._group_event(MotionEvent.POWER_OFF)
-                self.cmd_q = self.act_q
-                self._emit(Reply(rid, ReplyKind.DONE, "", "Reset"))
-                self._event(Severity.INFO, "reset", "error reset: "
-                            + ("robot at standstill" if self.powered else "drives disabled"))
-            elif self.t > deadline:
-                self.reset_pending = None
-                why = ("communication still lost" if not self.inp.link_ok else
-                       "; ".join(axis_error_text(i, self.inp.error_code[i]) for i in faulted))
-                self._emit(Reply(rid, ReplyKind.FAILED, f"reset failed: {why}", "Reset"))
+    def _monitor(self, q_prev: Joints, q: Joints) -> Joints:
+        """Last line of defence: ranges, joint speeds, the MANUAL speed cap."""
+        if not self.drives.powered:
+            self.safety.restart_speed_watch()
+            return q
+        bad = self.safety.check(q_prev, q, braking=self.brake is not None,
+                                manual=self.mode is c.OperatingMode.MANUAL,
+                                tool=self.frames.tool)
+        if bad is None:
+            return q
+        self._error_stop(bad.kind, bad.message)
+        return bad.safe_q
 
     # ---- motion -----------------------------------------------------------------------------
-    def _motion_step(self, q_prev: Joints) -> Joints:
-        q = self._motion_target(q_prev)
-        # Axes whose drive is not enabled hold their actual position, so the
-        # next enable starts where the axis really is.
-        enabled = DriveState.OPERATION_ENABLED
-        if all(s is enabled for s in self.drive_states):
+    def _brake_step(self, q_prev: Joints) -> Joints:
+        """One cycle of the braking ramp, then (category 1) the drives go off."""
+        if self.brake is not None:
+            q = self.brake.step()
+            if self.brake.standstill:
+                self.brake = None
+                if self.disable_after_brake:
+                    # Disable once the servos have caught up with the stopped
+                    # setpoint, so the axes do not jump back to a lagging position.
+                    self.disable_at = self.t + ESTOP_SETTLE_S
             return q
-        return tuple(q[i] if self.drive_states[i] is enabled else self.act_q[i]
-                     for i in range(6))
+        if self.disable_at is not None:
+            settled = max(abs(a - b) for a, b in zip(self.drives.act_q, q_prev, strict=True))
+            if (settled < self.drives.settle_tol_deg or self.t >= self.disable_at
+                    or not self.drives.powered):
+                self.disable_at = None
+                self.disable_after_brake = False
+                self.drives.wish = Wish.DISABLED
+        return q_prev
 
     def _motion_target(self, q_prev: Joints) -> Joints:
-        if self.estop is not None:
-            q = self.estop.step()
-            if self.estop.standstill:
-                self.estop = None
-                if self.estop_latched:
-                    # Category 1: disable once the servos have caught up with the
-                    # stopped setpoint, so the axes do not jump back to a lagging
-                    # actual position.
-                    self.disable_after = self.t + ESTOP_SETTLE_S
-            return q
-        if self.disable_after is not None:
-            settled = max(abs(a - b) for a, b in zip(self.act_q, q_prev, strict=True))
-            if settled < 1e-4 or self.t >= self.disable_after or not self.powered:
-                self.disable_after = None
-                self.wish = Wish.DISABLED
-            return q_prev
-        if not self.powered:
-            return self.act_q
+        if self.brake is not None or self.disable_at is not None:
+            return self._brake_step(q_prev)
+        if not self.drives.powered:
+            return self.drives.act_q
         m = self.motion
-        if m is None and self.queue and not self.paused:
-            qc, m = self.queue.popleft()
-            q0 = m.start_q
-            if q0 is not None and max(abs(a - b) for a, b in zip(q0, q_prev, strict=True)) > 1e-6:
-                # Never a jump: the robot is no longer where this motion was planned from.
-                self._reply(qc, ReplyKind.FAILED, "the robot moved since this motion was "
-                                                  "planned; send it again")
-                self._abort_all("an earlier motion could not start", keep_active=False)
-                self._group_event(MotionEvent.DONE)
+        if m is None and self.plans.queue and not self.paused:
+            m = self._start_next(q_prev)
+            if m is None:
                 return q_prev
-            self.motion = m
-            m.set_override(self.override)
-            ev = MotionEvent.HOME if isinstance(qc, c.Home) else MotionEvent.MOVE
-            if self.group is GroupState.MOVING and ev is MotionEvent.HOME:
-                ev = MotionEvent.MOVE
-            self._group_event(ev)
         if m is None:
             self._answer_stops()
             return q_prev
         q = m.step(q_prev)
         if m.failed:
-            self._error_stop(m.failed)
+            self._error_stop(ErrorKind.MOTION, m.failed)
             return q_prev
         if m.abort_reason and m.standstill:
             self._finish_motion(failed=m.abort_reason)
@@ -919,248 +870,46 @@ class MotionWorker(threading.Thread):
         self._answer_stops()
         return q
 
+    def _start_next(self, q_prev: Joints) -> Motion | None:
+        nxt = self.plans.pop_next()
+        if nxt is None:
+            return None
+        m = nxt.motion
+        q0 = m.start_q
+        if q0 is not None and max(abs(a - b) for a, b in zip(q0, q_prev, strict=True)
+                                  ) > START_MISMATCH_DEG:
+            # Never a jump: the robot is no longer where this motion was planned from.
+            self._reply(nxt.cmd, ReplyKind.FAILED, "the robot moved since this motion was "
+                                                   "planned; send it again")
+            self._abort_all("an earlier motion could not start", keep_active=False)
+            self._group_event(MotionEvent.DONE)
+            return None
+        self.motion = m
+        m.set_override(self.override)
+        ev = MotionEvent.HOME if isinstance(nxt.cmd, c.Home) else MotionEvent.MOVE
+        if self.group is GroupState.MOVING and ev is MotionEvent.HOME:
+            ev = MotionEvent.MOVE
+        self._group_event(ev)
+        return m
+
     def _answer_stops(self) -> None:
         m = self.motion
         still = m is None or m.standstill
-        if still and self.stop_reply:
-            for sid, name in self.stop_reply:
-                self._emit(Reply(sid, ReplyKind.DONE, "", name))
-            self.stop_reply.clear()
-        if still and self.pause_reply:
-            for pid in self.pause_reply:
-                self._emit(Reply(pid, ReplyKind.DONE, "", "Pause"))
-            self.pause_reply.clear()
+        if still:
+            for w in (*self.stop_waiters, *self.pause_waiters):
+                self._emit(Reply(w.id, ReplyKind.DONE, "", w.command))
+            self.stop_waiters.clear()
+            self.pause_waiters.clear()
         if (self.group is GroupState.STOPPING and not self.stop_held and m is None
-                and not self.queue):
+                and not self.plans.queue):
             self._group_event(MotionEvent.STOP_RELEASED)
 
-    def _monitor(self, q_prev: Joints, q: Joints) -> Joints:
-        """Last line of defence: ranges, joint speeds, the MANUAL speed cap."""
-        model = self.robot.model
-        if not self.powered:
-            self.prev_cmd_tcp = self.prev_cmd_flange = None
-            return q
-        lo, hi = model.min_deg, model.max_deg
-        for i in range(6):
-            if q[i] < lo[i] - 1e-6 or q[i] > hi[i] + 1e-6:
-                self._error_stop(f"safety: J{i + 1} command {q[i]:.3f} deg outside its range")
-                return tuple(min(hi[k], max(lo[k], q_prev[k])) for k in range(6))
-        if self.estop is None:
-            for i in range(6):
-                rate = abs(q[i] - q_prev[i]) / self.dt
-                if rate > model.max_speed_deg_s[i] * SPEED_MONITOR_TOL:
-                    self._error_stop(f"safety: J{i + 1} commanded at {rate:.1f} deg/s, "
-                                     f"above its {model.max_speed_deg_s[i]:g} deg/s")
-                    return q_prev
-        if self.mode is not c.OperatingMode.MANUAL:
-            self.prev_cmd_tcp = self.prev_cmd_flange = None
-            return q
-        pt, pf = self._tcp_and_flange(q)
-        speed = 0.0
-        if self.prev_cmd_tcp is not None and self.prev_cmd_flange is not None:
-            speed = max(math.dist(pt, self.prev_cmd_tcp), math.dist(pf, self.prev_cmd_flange))
-            speed /= self.dt
-        self.prev_cmd_tcp, self.prev_cmd_flange = pt, pf
-        if (self.estop is None
-                and speed > model.manual_tcp_speed_max_mm_s * SPEED_MONITOR_TOL):
-            self._error_stop(f"safety: MANUAL speed {speed:.1f} mm/s above "
-                             f"{model.manual_tcp_speed_max_mm_s:g} mm/s")
-            return q_prev
-        return q
-
-    def _tcp_and_flange(self, q: Joints) -> tuple[tuple[float, float, float],
-                                                  tuple[float, float, float]]:
-        mf = self.robot.forward_rows(q)
-        pf = (mf[0][3], mf[1][3], mf[2][3])
-        tool = self.tool
-        if tool is None:
-            return pf, pf
-        mt = self.robot.forward_rows(q, tool)
-        return (mt[0][3], mt[1][3], mt[2][3]), pf
-
-    def _commanded_speed(self) -> float:
-        """Commanded TCP / flange speed (mm/s) of the last cycle."""
-        prev = tuple(a - v * self.dt for a, v in zip(self.cmd_q, self.cmd_v, strict=True))
-        pt0, pf0 = self._tcp_and_flange(prev)
-        pt1, pf1 = self._tcp_and_flange(self.cmd_q)
-        return max(math.dist(pt0, pt1), math.dist(pf0, pf1)) / self.dt
-
-    # ---- planning in the slack -----------------------------------------------------------------
-    def _plan_in_slack(self, budget_end_ns: int | None) -> None:
-        while self.planning:
-            if budget_end_ns is not None and time.monotonic_ns() >= budget_end_ns:
-                return
-            p = self.planning[0]
-            try:
-                if p.gen is None:
-                    p.q_start = self._plan_start()
-                    p.gen = self._make_plan(p.cmd, p.q_start)
-                next(p.gen)
-            except StopIteration as stop:
-                self.planning.popleft()
-                self._planned(p, stop.value)
-            except PathError as exc:
-                self.planning.popleft()
-                self._reply(p.cmd, ReplyKind.REJECTED, str(exc))
-            except Exception as exc:  # a planner bug: refuse this motion, keep the cell alive
-                self.planning.popleft()
-                self._reply(p.cmd, ReplyKind.REJECTED,
-                            f"internal planning error: {type(exc).__name__}: {exc}")
-                self._event(Severity.ERROR, "planner_bug",
-                            f"{p.cmd.type_name} {p.cmd.id}: {type(exc).__name__}: {exc}")
-
-    def _plan_start(self) -> Joints:
-        if self.plan_end_q is not None and (self.motion is not None or self.queue):
-            return self.plan_end_q
-        return self.cmd_q
-
-    def _ctx(self) -> PlanContext:
-        return PlanContext(self.robot, self.tool, self.mode is c.OperatingMode.MANUAL)
-
-    def _make_plan(self, cmd: c.Command, q0: Joints) -> Generator[None, None, Any]:
-        ctx = self._ctx()
-        robot = self.robot
-        if isinstance(cmd, c.Dwell):
-            return _const(cmd.seconds)
-        if isinstance(cmd, c.Home):
-            return plan_movej(ctx, q0, robot.model.home_deg, cmd.speed_percent)
-        if isinstance(cmd, c.MoveJ):
-            if (cmd.joints_deg is None) == (cmd.pose is None):
-                return _const(Rejection("MoveJ needs either joints or a pose"))
-            if cmd.joints_deg is not None:
-                return plan_movej(ctx, q0, cmd.joints_deg, cmd.speed_percent)
-            target = self._ik_target(cmd.pose, q0, cmd.config)  # type: ignore[arg-type]
-            if isinstance(target, Rejection):
-                return _const(target)
-            return plan_movej(ctx, q0, target, cmd.speed_percent)
-        t0 = robot.forward(q0, self.tool)
-        if isinstance(cmd, c.MoveL):
-            path = LinePath(t0, robot.pose_to_matrix(cmd.pose))
-        elif isinstance(cmd, c.MoveC):
-            path = ArcPath(t0, robot.pose_to_matrix(cmd.via), robot.pose_to_matrix(cmd.pose))
-        else:
-            return _const(Rejection(f"cannot plan {cmd.type_name}"))
-        return plan_cartesian(ctx, path, q0, cmd.speed_mm_s, cmd.orient_speed_deg_s)
-
-    def _ik_target(self, pose: tuple[float, ...], q0: Joints,
-                   config: tuple[str, str, str] | None) -> Joints | Rejection:
-        robot = self.robot
-        t = robot.pose_to_matrix(pose)
-        if config is None:
-            res = robot.inverse(t, near=q0, tool=self.tool)
-            if not res.ok or res.q_deg is None:
-                return Rejection(f"MoveJ target: {res.reason}")
-            return tuple(float(v) for v in res.q_deg)
-        sols = [s for s in robot.inverse_all(t, tool=self.tool, q4_hint_deg=q0[3])
-                if s.in_range and s.config == tuple(config)]
-        if not sols:
-            return Rejection(f"MoveJ target: no in-range solution with configuration {config}")
-        best = min(sols, key=lambda s: sum((a - b) ** 2 for a, b in zip(s.q, q0, strict=True)))
-        return tuple(float(v) for v in best.q)
-
-    def _planned(self, p: _Pending, plan: Any) -> None:
-        cmd = p.cmd
-        if isinstance(plan, Rejection):
-            self._reply(cmd, ReplyKind.REJECTED, plan.reason)
-            return
-        tag = int(getattr(cmd, "tag", 0))
-        motion: Motion
-        if isinstance(plan, JointPlan):
-            kind = "Home" if isinstance(cmd, c.Home) else "MoveJ"
-            motion = JointLineMotion(cmd.id, plan, self.dt, tag, kind)
-            end = plan.q1
-        elif isinstance(plan, CartesianPlan):
-            motion = CartesianMotion(cmd.id, plan, self.robot, self.tool, self.dt, tag)
-            end = plan.q1
-        else:
-            motion = DwellMotion(cmd.id, float(plan), self.dt, tag)
-            end = p.q_start if p.q_start is not None else self.cmd_q
-        motion.set_override(self.override)
-        self.queue.append((cmd, motion))
-        self.plan_end_q = tuple(end)
-        self._reply(cmd, ReplyKind.ACCEPTED)
-
-    # ---- outputs: record and status -----------------------------------------------------
-    def _record(self) -> None:
-        aq = tuple(self.bus.plant_joints_deg()) if self._has_plant else self.act_q  # type: ignore[attr-defined]
-        tag = self.motion.tag if self.motion is not None else 0
-        self.recorder.add((self.t, *self.cmd_q, *aq, float(tag)))
-
-    def _build_status(self) -> Status:
-        robot = self.robot
-        act_pose = matrix_to_pose(robot.forward_rows(self.act_q, self.tool), robot.convention)
-        pose_frame = act_pose
-        if self.frame_name in self.user_frames:
-            fr = self.user_frames[self.frame_name]
-            t_base = robot.pose_to_matrix(act_pose)
-            from er50hmi.kinematics.frames import user_from_base
-
-            pose_frame = robot.matrix_to_pose(user_from_base(t_base, fr))
-        warnings = []
-        sd = robot.singularity(self.cmd_q)
-        thr = robot.model.singularity
-        if sd.wrist_deg < thr.wrist_warn_deg:
-            warnings.append(f"near the wrist singularity (J5 = {self.cmd_q[4]:.2f} deg)")
-        if sd.elbow_deg < thr.elbow_warn_deg:
-            warnings.append("near the elbow singularity (arm stretched)")
-        if sd.shoulder_mm < thr.shoulder_warn_mm:
-            warnings.append(f"near the shoulder singularity ({sd.shoulder_mm:.0f} mm "
-                            "from the J1 axis)")
-        for i in range(6):
-            lo, hi = robot.model.min_deg[i], robot.model.max_deg[i]
-            if min(self.cmd_q[i] - lo, hi - self.cmd_q[i]) < 2.0:
-                warnings.append(f"J{i + 1} within 2 deg of its range limit")
-        m = self.motion
-        if m is not None and m.warning:
-            warnings.append(m.warning)
-        # Histogram percentiles (tens of µs) a few times a second; on simulated
-        # time there is no lateness to report.
-        snap = None
-        if not self.cfg.sim_time and (self.cycles % 200 == 0 or not self.latest.cycle.cycles):
-            snap = self.stats.summary()
-        elif self.cfg.sim_time:
-            cycle = replace(self.latest.cycle, cycles=self.cycles, sim_time=True,
-                            period_us=self.dt * 1e6)
-        cycle = self.latest.cycle if not self.cfg.sim_time else cycle
-        if snap is not None:
-            cycle = CycleInfo(
-                period_us=float(snap["period_us"] or 0.0),
-                lateness_p50_us=float(snap["lateness_p50_us"] or 0.0),
-                lateness_p99_us=float(snap["lateness_p99_us"] or 0.0),
-                lateness_max_us=float(snap["lateness_max_us"] or 0.0),
-                exec_p99_us=float(snap["exec_p99_us"] or 0.0),
-                overruns=int(snap["overruns"] or 0), skipped=int(snap["skipped"] or 0),
-                cycles=int(snap["cycles"] or 0),
-                realtime=self.cfg.realtime[0], realtime_message=self.cfg.realtime[1],
-                sim_time=self.cfg.sim_time)
-        active = m.kind if m is not None else ("EStop" if self.estop is not None else "")
-        return Status(
-            seq=self.seq, t_s=self.t, joints_deg=self.act_q, cmd_joints_deg=self.cmd_q,
-            tcp_pose=tuple(act_pose), tcp_pose_frame=tuple(pose_frame),
-            tcp_speed_mm_s=self._commanded_speed(), axis_states=tuple(self.axes),
-            group_state=self.group,
-            drive_states=tuple(s.value if s is not None else "unknown"
-                               for s in self.drive_states),
-            drive_errors=tuple(self.inp.error_code), powered=self.powered,
-            estop_latched=self.estop_latched, stop_held=self.stop_held, paused=self.paused,
-            mode=self.mode, speed_mode=self.speed_mode, override_percent=self.override * 100,
-            frame=self.frame_name, tool=self.tool_name,
-            frames=("base", "tool", *self.user_frames), tools=tuple(self.tools),
-            lease_alive=self.lease_alive(), active_command=active,
-            active_id=m.id if m is not None else 0, active_tag=m.tag if m is not None else 0,
-            progress=m.progress if m is not None else 0.0,
-            queued=len(self.queue) + len(self.planning), last_id=self.last_id,
-            warnings=tuple(warnings), error=self.error or self.crashed,
-            compensation=self.compensation,
-            recording=self.recorder.path, cycle=cycle,
-        )
+    # ---- status -------------------------------------------------------------------------------
+    def _status_now(self) -> Status:
+        """A snapshot for the guards (not published)."""
+        return build_status(self)
 
     def _publish(self) -> None:
         self.seq += 1
-        self.latest = self._build_status()
+        self.latest = build_status(self)
         self.port.publish(self.latest)
-
-
-def _const(value: Any) -> Generator[None, None, Any]:
-    return value
-    yield  # pragma: no cover - makes this a generator

@@ -1,0 +1,97 @@
+"""Jog setup: from a jog command and the robot's state to a jog motion, or the reason not.
+
+Owns the refusals that depend on where the robot is (a joint at its range
+limit, a Cartesian jog started at a singularity, with the way out) and the
+jog speeds (the Slow / Middle / High table, capped in MANUAL). Whether a jog
+may run at all in the current state (power, mode, lease) is the guards' and
+the worker's business; the per-cycle motion is in ``motions``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from er50hmi.kinematics.robot import Robot
+from er50hmi.motion import commands as c
+from er50hmi.motion.motions import CartesianJogMotion, JointJogMotion
+from er50hmi.motion.speeds import SPEED_MODES
+
+Joints = tuple[float, ...]
+
+# A joint this close to a range limit counts as at the limit (no jog toward it).
+AT_LIMIT_DEG = 0.05
+# A Cartesian jog may not start closer to a singularity than this multiple of
+# its stop threshold: it would stop again at once.
+SINGULAR_START_FACTOR = 2.0
+_ROTATIONS = (c.CartesianAxis.A, c.CartesianAxis.B, c.CartesianAxis.C)
+
+
+@dataclass(frozen=True)
+class JogSetup:
+    """What every jog needs from the worker."""
+
+    robot: Robot
+    cmd_q: Joints
+    dt_s: float
+    speed_mode: c.SpeedMode
+    manual_cap_mm_s: float | None
+    tool: np.ndarray | None
+
+
+def direction_refusal(direction: int) -> str:
+    if direction not in (1, -1):
+        return f"jog direction must be +1 or -1, not {direction}"
+    return ""
+
+
+def joint_jog(s: JogSetup, cmd: c.JogJoint) -> JointJogMotion | str:
+    i = cmd.axis - 1
+    model = s.robot.model
+    lo, hi = model.min_deg[i], model.max_deg[i]
+    q = s.cmd_q[i]
+    if ((cmd.direction > 0 and q >= hi - AT_LIMIT_DEG)
+            or (cmd.direction < 0 and q <= lo + AT_LIMIT_DEG)):
+        return f"J{cmd.axis} is at its range limit {hi if cmd.direction > 0 else lo:g} deg"
+    speed = model.max_speed_deg_s[i] * SPEED_MODES[s.speed_mode].joint_percent / 100.0
+    return JointJogMotion(cmd.id, s.robot, cmd.axis, cmd.direction, speed, s.cmd_q, s.dt_s,
+                          s.manual_cap_mm_s, s.tool)
+
+
+def singular_refusal(robot: Robot, q: Joints) -> str:
+    """Why a Cartesian jog cannot start at ``q`` (too near a singularity), with the way out."""
+    sd = robot.singularity(q)
+    thr = robot.model.singularity
+    k = SINGULAR_START_FACTOR
+    if sd.wrist_deg < thr.wrist_stop_deg * k:
+        return (f"the wrist is singular (J5 = {q[4]:.2f} deg): Cartesian jog is not possible "
+                "here; jog J5 away from 0 first (joint jog)")
+    if sd.elbow_deg < thr.elbow_stop_deg * k:
+        return (f"the arm is stretched (elbow singularity, J3 = {q[2]:.2f} deg): "
+                "jog J3 away first")
+    if sd.shoulder_mm < thr.shoulder_stop_mm * k:
+        return ("the wrist centre is on the J1 axis (shoulder singularity): "
+                "jog J2 or J3 away first")
+    return ""
+
+
+def cartesian_jog(s: JogSetup, cmd: c.JogCartesian, frame_rot: list[list[float]],
+                  in_tool: bool) -> CartesianJogMotion | str:
+    why = singular_refusal(s.robot, s.cmd_q)
+    if why:
+        return why
+    jog = SPEED_MODES[s.speed_mode]
+    cap = s.manual_cap_mm_s
+    if cmd.axis in _ROTATIONS:
+        speed = jog.angular_deg_s
+        if cap is not None and s.tool is not None:
+            # The TCP turns about itself; the flange swings on the tool's lever.
+            arm = float(np.linalg.norm(s.tool[:3, 3]))
+            if arm > 1e-6:
+                speed = min(speed, math.degrees(cap / arm))
+    else:
+        speed = jog.linear_mm_s if cap is None else min(jog.linear_mm_s, cap)
+    return CartesianJogMotion(cmd.id, s.robot, cmd.axis, cmd.direction, frame_rot, in_tool,
+                              speed, s.cmd_q, s.dt_s, s.tool, cap)

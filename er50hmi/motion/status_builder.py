@@ -1,0 +1,94 @@
+"""Building the status snapshot from the worker's state.
+
+Owns what the operator is told in each snapshot beyond the raw state: the
+actual TCP pose in the base and in the selected frame, the warnings near a
+singularity or a range limit, and the cycle figures (histogram percentiles,
+refreshed a few times a second since they cost tens of microseconds).
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from typing import TYPE_CHECKING
+
+from er50hmi.kinematics.orientation import matrix_to_pose
+from er50hmi.motion.status import CycleInfo, Status
+
+if TYPE_CHECKING:
+    from er50hmi.motion.worker import MotionWorker
+
+Joints = tuple[float, ...]
+
+# Warn when a joint is this close to a range limit.
+NEAR_LIMIT_DEG = 2.0
+# Refresh the cycle figures every this many cycles (0.4 s at 2 ms).
+CYCLE_INFO_EVERY = 200
+
+
+def warnings_at(w: MotionWorker, q: Joints) -> tuple[str, ...]:
+    robot = w.robot
+    out = []
+    sd = robot.singularity(q)
+    thr = robot.model.singularity
+    if sd.wrist_deg < thr.wrist_warn_deg:
+        out.append(f"near the wrist singularity (J5 = {q[4]:.2f} deg)")
+    if sd.elbow_deg < thr.elbow_warn_deg:
+        out.append("near the elbow singularity (arm stretched)")
+    if sd.shoulder_mm < thr.shoulder_warn_mm:
+        out.append(f"near the shoulder singularity ({sd.shoulder_mm:.0f} mm from the J1 axis)")
+    lo, hi = robot.model.min_deg, robot.model.max_deg
+    for i in range(robot.dof):
+        if min(q[i] - lo[i], hi[i] - q[i]) < NEAR_LIMIT_DEG:
+            out.append(f"J{i + 1} within {NEAR_LIMIT_DEG:g} deg of its range limit")
+    m = w.motion
+    if m is not None and m.warning:
+        out.append(m.warning)
+    return tuple(out)
+
+
+def cycle_info(w: MotionWorker) -> CycleInfo:
+    last = w.latest.cycle
+    if w.cfg.sim_time:
+        # On simulated time there is no lateness to report.
+        return replace(last, cycles=w.cycles, sim_time=True, period_us=w.dt * 1e6)
+    if w.cycles % CYCLE_INFO_EVERY != 0 and last.cycles:
+        return last
+    snap = w.stats.summary()
+    return CycleInfo(
+        period_us=float(snap["period_us"] or 0.0),
+        lateness_p50_us=float(snap["lateness_p50_us"] or 0.0),
+        lateness_p99_us=float(snap["lateness_p99_us"] or 0.0),
+        lateness_max_us=float(snap["lateness_max_us"] or 0.0),
+        exec_p99_us=float(snap["exec_p99_us"] or 0.0),
+        overruns=int(snap["overruns"] or 0), skipped=int(snap["skipped"] or 0),
+        cycles=int(snap["cycles"] or 0),
+        realtime=w.cfg.realtime[0], realtime_message=w.cfg.realtime[1],
+        sim_time=False)
+
+
+def build_status(w: MotionWorker) -> Status:
+    robot = w.robot
+    frames = w.frames
+    drives = w.drives
+    act_pose = matrix_to_pose(robot.forward_rows(drives.act_q, frames.tool), robot.convention)
+    m = w.motion
+    active = m.kind if m is not None else ("EStop" if w.brake is not None else "")
+    return Status(
+        seq=w.seq, t_s=w.t, joints_deg=drives.act_q, cmd_joints_deg=w.cmd_q,
+        tcp_pose=tuple(act_pose), tcp_pose_frame=frames.pose_in_frame(act_pose),
+        tcp_speed_mm_s=w.safety.commanded_speed(w.cmd_q, w.cmd_v, frames.tool),
+        axis_states=tuple(w.axes), group_state=w.group,
+        drive_states=tuple(s.value if s is not None else "unknown" for s in drives.states),
+        drive_errors=tuple(drives.inp.error_code), powered=drives.powered,
+        estop_latched=w.estop_latched, stop_held=w.stop_held, paused=w.paused,
+        mode=w.mode, speed_mode=w.speed_mode, override_percent=w.override * 100,
+        frame=frames.frame_name, tool=frames.tool_name,
+        frames=frames.frame_names, tools=tuple(frames.tools),
+        lease_alive=w.watch.lease_alive(w.t), active_command=active,
+        active_id=m.id if m is not None else 0, active_tag=m.tag if m is not None else 0,
+        progress=m.progress if m is not None else 0.0,
+        queued=len(w.plans), last_id=w.last_id,
+        warnings=warnings_at(w, w.cmd_q), error=w.error or w.crashed,
+        error_kind=w.error_kind, compensation=drives.compensation,
+        recording=w.recorder.path, cycle=cycle_info(w),
+    )

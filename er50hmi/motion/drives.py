@@ -140,12 +140,12 @@ class DriveSet:
         self.inp = self.bus.exchange(self.out, dt_s)
         self.read()
 
-    def disable_now(self, dt_s: float) -> None:
-        """Controlword 0 to every drive, at once: only when braking is impossible."""
+    def disable_now(self) -> None:
+        """Controlword 0 (disable voltage) to every drive with the next exchange:
+        only when braking is impossible."""
         self.wish = Wish.DISABLED
         for i in range(self.dof):
             self.out.controlword[i] = 0
-        self.bus.exchange(self.out, dt_s)
 
     def _wish_for(self, i: int) -> Wish:
         if self.fault_reset and self.states[i] in _FAULTED:

@@ -2,7 +2,9 @@
 
 Owns the transition tables. Behaviour that depends on the state is looked up
 here; an event that has no entry for a state is illegal and the caller
-rejects the command with :func:`illegal_reason`.
+rejects the command with :func:`illegal_reason`; an illegal event inside the
+worker (a bug) raises :class:`IllegalTransition`, which the worker reports and
+answers with a braking error stop.
 """
 
 from __future__ import annotations
@@ -99,6 +101,10 @@ def axis_next(state: AxisState, event: MotionEvent) -> AxisState | None:
 
 def group_next(state: GroupState, event: MotionEvent) -> GroupState | None:
     return GROUP_TABLE.get((state, event))
+
+
+class IllegalTransition(Exception):
+    """An event with no entry in a table: the controller's state and its motion disagree."""
 
 
 def illegal_reason(state: GroupState, event: MotionEvent) -> str:

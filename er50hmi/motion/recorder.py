@@ -32,7 +32,7 @@ COLUMNS: tuple[str, ...] = (
     "line",
 )
 
-# While streaming, check this often (s) that the file is still the one on disk at
+# While streaming, check this often (s of the clock given) that the file is still the one on disk at
 # its path (a removed folder or file would otherwise swallow the rows silently).
 PRESENCE_CHECK_S = 1.0
 
@@ -43,8 +43,10 @@ PosesFn = Callable[[np.ndarray], np.ndarray]  # (N, 6) joints deg -> (N, 6) pose
 class Recorder:
     """The ring (always on, bounded) and the optional CSV stream."""
 
-    def __init__(self, poses: PosesFn, ring_rows: int = 5000) -> None:
+    def __init__(self, poses: PosesFn, ring_rows: int = 5000,
+                 clock: Callable[[], float] = time.monotonic) -> None:
         self.poses = poses
+        self.clock = clock
         self._raw: deque[Row] = deque(maxlen=ring_rows)
         self._pending: list[Row] = []
         self._file: TextIO | None = None
@@ -78,7 +80,7 @@ class Recorder:
             return f"cannot record to {path}: {exc.strerror or exc}"
         self._file = f
         self._inode = (st.st_dev, st.st_ino)
-        self._next_presence_check = time.monotonic() + PRESENCE_CHECK_S
+        self._next_presence_check = self.clock() + PRESENCE_CHECK_S
         self.path = path
         self.rows_written = 0
         self.error = ""
@@ -130,7 +132,7 @@ class Recorder:
 
     def _check_presence(self) -> None:
         """Raise when the file at our path is gone or is another file now."""
-        now = time.monotonic()
+        now = self.clock()
         if now < self._next_presence_check:
             return
         self._next_presence_check = now + PRESENCE_CHECK_S

@@ -50,7 +50,13 @@ from er50hmi.motion.drives import (
 )
 from er50hmi.motion.frameset import FrameSet
 from er50hmi.motion.motions import EStopRamp, Motion
-from er50hmi.motion.plcopen import MotionEvent, axis_next, group_next
+from er50hmi.motion.plcopen import (
+    IllegalTransition,
+    MotionEvent,
+    axis_next,
+    group_next,
+    illegal_reason,
+)
 from er50hmi.motion.recorder import Recorder
 from er50hmi.motion.rt import CycleStats, GcGuard, Ticker
 from er50hmi.motion.safety import SafetyMonitor
@@ -153,7 +159,8 @@ class MotionWorker(threading.Thread):
         self.watch = Watchdogs(config.heartbeat)
         self.frames = FrameSet(robot)
         self.plans = PlanScheduler(robot, self.dt, self._emit)
-        self.recorder = Recorder(lambda q: robot.poses_batch(q, self.frames.tool))
+        self.recorder = Recorder(lambda q: robot.poses_batch(q, self.frames.tool),
+                                 clock=lambda: self.t)
         # commanded joints and their per-cycle velocity
         self.cmd_q: Joints = (0.0,) * self.dof
         self.cmd_v: list[float] = [0.0] * self.dof
@@ -209,26 +216,26 @@ class MotionWorker(threading.Thread):
         self._emit(Event(self.t, severity, code, message))
 
     # ---- PLCopen ----------------------------------------------------------------------
-    def _group_event(self, ev: MotionEvent, jog_axis: int | None = None) -> bool:
-        """Apply a PLCopen event to the group and its axes; an illegal one is reported."""
+    def _group_event(self, ev: MotionEvent, jog_axis: int | None = None) -> None:
+        """Apply a PLCopen event to the group and its axes.
+
+        An event with no transition is a controller bug: :class:`IllegalTransition`
+        (reported and answered with a braking error stop by :meth:`_guarded`)."""
         nxt = group_next(self.group, ev)
         if nxt is None:
-            self._event(Severity.ERROR, EventCode.ILLEGAL_TRANSITION,
-                        f"PLCopen: {ev.value} is not allowed in {self.group.value}")
-            return False
-        self.group = nxt
+            raise IllegalTransition(f"PLCopen group: {illegal_reason(self.group, ev)}")
+        axes = []
         for i in range(self.dof):
             aev = ev
             if ev is MotionEvent.JOG and jog_axis is not None and i != jog_axis:
                 aev = MotionEvent.DONE
             a = axis_next(self.axes[i], aev)
             if a is None:
-                self._event(Severity.ERROR, EventCode.ILLEGAL_TRANSITION,
-                            f"PLCopen: {aev.value} is not allowed for A{i + 1} in "
-                            f"{self.axes[i].value}")
-                continue
-            self.axes[i] = a
-        return True
+                raise IllegalTransition(f"PLCopen axis A{i + 1}: {aev.value} is not allowed "
+                                        f"in {self.axes[i].value}")
+            axes.append(a)
+        self.group = nxt
+        self.axes = axes
 
     def _needs_lease(self) -> str:
         if self.mode is c.OperatingMode.MANUAL and not self.watch.lease_alive(self.t):
@@ -252,7 +259,8 @@ class MotionWorker(threading.Thread):
             self._event(Severity.ERROR, EventCode.WORKER_CRASH,
                         self.crashed + "\n" + traceback.format_exc())
             with contextlib.suppress(Exception):
-                self.drives.disable_now(self.dt)
+                self.drives.disable_now()
+                self.drives.exchange(self.dt)
             self.latest = replace(self.latest, error=self.crashed)
             try:
                 self.port.publish(self.latest)
@@ -299,6 +307,10 @@ class MotionWorker(threading.Thread):
         except PlannerBug as exc:
             self._internal_error("the planner", exc.original)
             return False
+        except IllegalTransition as exc:
+            self._event(Severity.ERROR, EventCode.ILLEGAL_TRANSITION, str(exc))
+            self._internal_error(where, exc)
+            return False
         except Exception as exc:
             self._internal_error(where, exc)
             return False
@@ -332,10 +344,7 @@ class MotionWorker(threading.Thread):
     def _brake_impossible(self) -> None:
         self.brake = None
         self.disable_at = None
-        try:
-            self.drives.disable_now(self.dt)
-        except Exception:
-            self.drives.wish = Wish.DISABLED
+        self.drives.disable_now()
 
     def _idle(self) -> bool:
         """Simulated time only: nothing moves, nothing waits on time."""

@@ -11,8 +11,9 @@ from __future__ import annotations
 import contextlib
 import math
 import time
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -56,6 +57,31 @@ def sim_cell(joints: Sequence[float] = Q_GENERAL, mode: c.OperatingMode = AUTOMA
 def rt_cell(joints: Sequence[float] = Q_GENERAL, mode: c.OperatingMode = MANUAL) -> Cell:
     """A thread-transport cell in real time (for the hold-to-run lease and jog timing)."""
     return Cell(transport="thread", sim_time=False, mode=mode, initial_joints_deg=joints)
+
+
+def send_when(cell: Cell, predicate: Callable[[Any], bool], cmd: c.Command) -> int:
+    """Deliver ``cmd`` in the first cycle in which ``predicate(worker)`` holds.
+
+    Decided inside the worker's cycle on its own (simulated) clock, so the
+    moment does not depend on how fast this thread is scheduled. The command
+    still travels through the worker's port and gets its reply as usual.
+    """
+    worker = cell.worker
+    port = worker.port
+    poll = port.poll
+    sent = False
+
+    def poll_and_maybe(*args: Any) -> list[c.Command]:
+        nonlocal sent
+        cmds = poll(*args)
+        if not sent and predicate(worker):
+            sent = True
+            port.poll = poll  # back to the plain port
+            cmds.append(cmd)
+        return cmds
+
+    port.poll = poll_and_maybe
+    return cmd.id
 
 
 def expect(reply: Reply, kind: ReplyKind, *words: str) -> Reply:

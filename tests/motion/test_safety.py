@@ -33,6 +33,7 @@ from .helpers import (
     power_on,
     ring_rows,
     rt_cell,
+    send_when,
     settle,
     sim_cell,
     tcp_speeds,
@@ -52,8 +53,10 @@ def test_estop_during_a_fast_movej_brakes_at_once_and_disables_the_drives(
         power_on(cell)
         with Recording(cell, rec_path) as rec:
             move = cell.send(c.MoveJ(joints_deg=FAR, speed_percent=100.0))
-            wait_status(cell, lambda s: s.progress > 0.4, what="40 % of the MoveJ")
-            done(cell, c.EmergencyStop())
+            # At 40 % of the MoveJ (its cruise), decided on the worker's clock.
+            estop = send_when(cell, lambda w: w.motion is not None and w.motion.progress > 0.4,
+                              c.EmergencyStop())
+            expect(cell.wait(estop), ReplyKind.DONE)
             failed = cell.wait(move)
             st = wait_status(cell, lambda s: all(d == DISABLED for d in s.drive_states),
                              5.0, "drives disabled")

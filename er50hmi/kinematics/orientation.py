@@ -159,3 +159,14 @@ def rotation_angle_deg(r1: np.ndarray, r2: np.ndarray) -> float:
     m = np.asarray(r1)[:3, :3].T @ np.asarray(r2)[:3, :3]
     cos = (float(np.trace(m)) - 1.0) / 2.0
     return math.degrees(math.acos(max(-1.0, min(1.0, cos))))
+
+
+def axis_angle_rows(axis: Sequence[float], angle_rad: float) -> list[list[float]]:
+    """The rotation by ``angle_rad`` about the unit ``axis`` (Rodrigues), as nested
+    lists: the fast form for per-cycle loops."""
+    x, y, z = axis
+    c, s = math.cos(angle_rad), math.sin(angle_rad)
+    v = 1.0 - c
+    return [[c + x * x * v, x * y * v - z * s, x * z * v + y * s],
+            [y * x * v + z * s, c + y * y * v, y * z * v - x * s],
+            [z * x * v - y * s, z * y * v + x * s, c + z * z * v]]

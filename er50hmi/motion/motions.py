@@ -17,6 +17,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from er50hmi.kinematics import solver
+from er50hmi.kinematics.orientation import axis_angle_rows
 from er50hmi.kinematics.robot import Robot
 from er50hmi.motion.commands import CartesianAxis
 from er50hmi.motion.planner import CartesianPlan, JointPlan
@@ -30,6 +31,24 @@ from er50hmi.motion.speeds import (
 )
 
 Joints = tuple[float, ...]
+
+# Joint jog: start braking for the range limit this much before the ramp's own
+# stopping distance (factor, plus a pad in deg), so it stops before the limit.
+JOG_LIMIT_MARGIN = 1.5
+JOG_LIMIT_PAD_DEG = 0.02
+# Cartesian jog near a singularity: stop when the speed scale falls to this;
+# never creep slower than this share of the mode's speed while slowing; stop
+# when the joints allow less than this share of it.
+CART_STOP_SCALE = 0.02
+CART_MIN_SPEED_SHARE = 0.1
+CART_STALL_SHARE = 0.05
+# Cartesian jog: no joint above this share of its speed limit, and none closer to
+# its range limit than a pad plus this many cycles of its current step.
+CART_JOINT_SPEED_SHARE = 0.95
+CART_RANGE_PAD_DEG = 0.5
+CART_RANGE_LOOKAHEAD_CYCLES = 20
+# Cartesian-jog steps smaller than this (mm or deg of the ramp) are no step.
+CART_NO_STEP = 1e-15
 
 
 class Motion:
@@ -248,7 +267,7 @@ class JointJogMotion(Motion):
         if not self.released:
             limit = self.hi if self.direction > 0 else self.lo
             remaining = abs(limit - ramp.position)
-            if remaining <= ramp.stopping_distance() * 1.5 + 0.02:
+            if remaining <= ramp.stopping_distance() * JOG_LIMIT_MARGIN + JOG_LIMIT_PAD_DEG:
                 self.at_limit = True
                 self.warning = f"J{i + 1} stopped at its range limit {limit:g} deg"
                 ramp.set_target_velocity(0.0)
@@ -359,7 +378,7 @@ class CartesianJogMotion(Motion):
             return [[r[0][0], r[0][1], r[0][2], p[0] + ax[0] * delta],
                     [r[1][0], r[1][1], r[1][2], p[1] + ax[1] * delta],
                     [r[2][0], r[2][1], r[2][2], p[2] + ax[2] * delta]]
-        rot = _rodrigues(ax, math.radians(delta))
+        rot = axis_angle_rows(ax, math.radians(delta))
         nr = [[sum(rot[i][k] * r[k][j] for k in range(3)) for j in range(3)] for i in range(3)]
         return [nr[0] + [p[0]], nr[1] + [p[1]], nr[2] + [p[2]]]
 
@@ -396,7 +415,7 @@ class CartesianJogMotion(Motion):
         g = [(a + b) / 2.0 for a, b in zip(g0, g1, strict=True)]
         lo, hi, why = 0.0, math.inf, ""
         dt = self.dt
-        for i in range(6):
+        for i in range(len(g)):
             gi = g[i]
             if abs(gi) < 1e-12:
                 continue
@@ -449,12 +468,12 @@ class CartesianJogMotion(Motion):
         ramp = self.ramp
         if not self.released and not self.stopping_cause:
             f, cause = self._singularity_scale(q_prev)
-            if f <= 0.02:
+            if f <= CART_STOP_SCALE:
                 self._stop_for(f"jog stopped {cause}")
             else:
                 if cause:
                     self.warning = f"slowing {cause}"
-                ramp.set_target_velocity(self.speed * min(1.0, 0.1 + f) if cause
+                ramp.set_target_velocity(self.speed * min(1.0, CART_MIN_SPEED_SHARE + f) if cause
                                          else self.speed)
         prev_s = ramp.position
         ramp.step()
@@ -469,12 +488,12 @@ class CartesianJogMotion(Motion):
         if v > hi or v < lo:
             v = min(hi, max(lo, v))
             ramp.override_state(prev_s + v * self.dt, v)
-            if not self.stopping_cause and not self.released and hi < 0.05 * self.speed:
+            if not self.stopping_cause and not self.released and hi < CART_STALL_SHARE * self.speed:
                 self._stop_for(f"jog stopped: {joint} speed limit reached "
                                "(near a singularity)")
         s_now = ramp.position
         delta = s_now - prev_s
-        if abs(delta) < 1e-15:
+        if abs(delta) < CART_NO_STEP:
             if (self.released or self.stopping_cause) and ramp.standstill:
                 self.done = True
             return q_prev
@@ -490,13 +509,16 @@ class CartesianJogMotion(Motion):
                 cause = "jog stopped: the next step would change the configuration (singularity)"
             else:
                 m = robot.model
-                for i in range(6):
+                share = CART_JOINT_SPEED_SHARE
+                for i in range(robot.dof):
                     rate = abs(q_new[i] - q_prev[i]) / self.dt
-                    if rate > m.max_speed_deg_s[i] * 0.95:
+                    if rate > m.max_speed_deg_s[i] * share:
                         cause = (f"jog stopped: J{i + 1} would exceed its speed limit "
-                                 f"({rate:.0f} deg/s > 95 % of {m.max_speed_deg_s[i]:g} deg/s)")
+                                 f"({rate:.0f} deg/s > {share * 100:g} % of "
+                                 f"{m.max_speed_deg_s[i]:g} deg/s)")
                         break
-                    margin = 0.5 + abs(q_new[i] - q_prev[i]) * 20
+                    margin = (CART_RANGE_PAD_DEG
+                              + abs(q_new[i] - q_prev[i]) * CART_RANGE_LOOKAHEAD_CYCLES)
                     if q_new[i] > m.max_deg[i] - margin or q_new[i] < m.min_deg[i] + margin:
                         cause = f"jog stopped: J{i + 1} at its range limit"
                         break
@@ -515,15 +537,6 @@ class CartesianJogMotion(Motion):
         return self.ramp.standstill
 
 
-def _rodrigues(axis: Sequence[float], angle: float) -> list[list[float]]:
-    x, y, z = axis
-    c, s = math.cos(angle), math.sin(angle)
-    v = 1.0 - c
-    return [[c + x * x * v, x * y * v - z * s, x * z * v + y * s],
-            [y * x * v + z * s, c + y * y * v, y * z * v - x * s],
-            [z * x * v - y * s, z * y * v + x * s, c + z * z * v]]
-
-
 class EStopRamp:
     """Category 1 stop: every joint decelerates at its max acceleration
     (the jerk limit may be ignored), independently, to standstill."""
@@ -538,7 +551,7 @@ class EStopRamp:
 
     def step(self) -> Joints:
         dt = self.dt
-        for i in range(6):
+        for i in range(len(self.v)):
             v = self.v[i]
             if v == 0.0:
                 continue

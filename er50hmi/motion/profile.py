@@ -129,13 +129,6 @@ class VelocityRamp:
         if self._in.target_velocity[0] != v:
             self._in.target_velocity = [v]
 
-    def set_limits(self, a_max: float, j_max: float) -> None:
-        """Change the ramp's acceleration / jerk limits (takes effect this cycle)."""
-        if a_max != self.a_max or j_max != self.j_max:
-            self.a_max, self.j_max = a_max, j_max
-            self._in.max_acceleration = [a_max]
-            self._in.max_jerk = [j_max]
-
     @property
     def target_velocity(self) -> float:
         return self._in.target_velocity[0]

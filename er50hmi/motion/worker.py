@@ -39,16 +39,15 @@ from er50hmi.fieldbus.bus import DriveBus
 from er50hmi.fieldbus.cia402 import Wish
 from er50hmi.kinematics.robot import Robot
 from er50hmi.motion import commands as c
-from er50hmi.motion import guards, jogs
+from er50hmi.motion import guards
 from er50hmi.motion.drives import (
-    POWER_TIMEOUT_S,
-    RESET_TIMEOUT_S,
     DriveSet,
     OpOutcome,
     PowerOp,
     ResetOp,
 )
 from er50hmi.motion.frameset import FrameSet
+from er50hmi.motion.handlers import CommandHandlers, ShutdownOp, Waiter
 from er50hmi.motion.motions import EStopRamp, Motion
 from er50hmi.motion.plcopen import (
     IllegalTransition,
@@ -122,21 +121,7 @@ class WorkerConfig:
     mode: c.OperatingMode = c.OperatingMode.MANUAL
 
 
-@dataclass(frozen=True)
-class Waiter:
-    """A command answered DONE once the robot stands still (Stop, Abort, Pause)."""
-
-    id: int
-    command: str
-
-
-@dataclass(frozen=True)
-class ShutdownOp:
-    id: int
-    deadline_s: float
-
-
-class MotionWorker(threading.Thread):
+class MotionWorker(CommandHandlers, threading.Thread):
     """The cycle thread. Start it, send commands through its port, stop with Shutdown."""
 
     def __init__(self, robot: Robot, bus: DriveBus, port: Port, config: WorkerConfig) -> None:
@@ -443,241 +428,6 @@ class MotionWorker(threading.Thread):
             self._reply(cmd, ReplyKind.REJECTED,
                         f"internal error while handling {cmd.type_name}: the robot is braking")
             raise
-
-    def _on_Heartbeat(self, cmd: c.Heartbeat) -> None:
-        if self.watch.heartbeat():
-            self._event(Severity.INFO, EventCode.CLIENT_BACK, "client heartbeat is back")
-
-    def _on_HoldToRun(self, cmd: c.HoldToRun) -> None:
-        self.watch.renew_lease(self.t, float(cmd.duration_s))
-
-    def _on_Power(self, cmd: c.Power) -> None:
-        v = guards.can_power(self._status_now(), cmd.on)
-        if not v:
-            return self._reject(cmd, v)
-        self._reply(cmd, ReplyKind.ACCEPTED)
-        if cmd.on:
-            self.drives.wish = Wish.ENABLED
-        else:
-            self.drives.wish = Wish.DISABLED
-            self._group_event(MotionEvent.POWER_OFF)
-        self.power_op = PowerOp(cmd.id, cmd.on, self.t + POWER_TIMEOUT_S)
-
-    def _on_Reset(self, cmd: c.Reset) -> None:
-        v = guards.can_reset(self._status_now())
-        if not v:
-            return self._reject(cmd, v)
-        if self.brake is not None or self.disable_at is not None:
-            return self._reject(cmd, "the robot is still braking: reset when it stands still "
-                                     "and the drives are off")
-        self._reply(cmd, ReplyKind.ACCEPTED)
-        self.reset_op = ResetOp(cmd.id, self.t + RESET_TIMEOUT_S)
-        self.drives.fault_reset = True
-
-    def _on_SetMode(self, cmd: c.SetMode) -> None:
-        v = guards.can_set_mode(self._status_now(), cmd.mode)
-        if not v:
-            return self._reject(cmd, v)
-        self.mode = cmd.mode
-        self.watch.drop_lease()
-        self._event(Severity.INFO, EventCode.MODE, f"operating mode {cmd.mode.value}")
-        self._reply(cmd, ReplyKind.DONE)
-
-    def _on_SetOverride(self, cmd: c.SetOverride) -> None:
-        if not 1.0 <= float(cmd.percent) <= 100.0:
-            return self._reject(cmd, f"override {cmd.percent} % is outside 1..100 %")
-        self.override = float(cmd.percent) / 100.0
-        if self.motion is not None:
-            self.motion.set_override(self.override)
-        for m in self.plans.motions():
-            m.set_override(self.override)
-        self._reply(cmd, ReplyKind.DONE)
-
-    def _on_SetSpeedMode(self, cmd: c.SetSpeedMode) -> None:
-        self.speed_mode = cmd.mode
-        self._reply(cmd, ReplyKind.DONE)
-
-    def _on_DefineFrame(self, cmd: c.DefineFrame) -> None:
-        replaces_tool = cmd.kind == "tool" and cmd.name.strip() == self.frames.tool_name
-        if replaces_tool and self._moving_or_queued():
-            return self._reject(cmd, "the active tool cannot change while moving")
-        why = self.frames.define(cmd.name, cmd.kind, cmd.pose)
-        if why:
-            return self._reject(cmd, why)
-        if replaces_tool:
-            self._tool_changed()
-        self._reply(cmd, ReplyKind.DONE)
-
-    def _on_SelectFrame(self, cmd: c.SelectFrame) -> None:
-        if self.motion is not None and self.motion.continuous:
-            return self._reject(cmd, "the jog frame cannot change during a jog")
-        why = self.frames.select_frame(cmd.name)
-        if why:
-            return self._reject(cmd, why)
-        self._reply(cmd, ReplyKind.DONE)
-
-    def _on_SelectTool(self, cmd: c.SelectTool) -> None:
-        if cmd.name in self.frames.tools and self._moving_or_queued():
-            return self._reject(cmd, "the tool can only change at standstill with no motion queued")
-        why = self.frames.select_tool(cmd.name)
-        if why:
-            return self._reject(cmd, why)
-        self._tool_changed()
-        self._reply(cmd, ReplyKind.DONE)
-
-    def _tool_changed(self) -> None:
-        """The TCP changed meaning: rows so far keep their tool, the speed monitor
-        starts afresh (the TCP 'moves' by the tool change, the robot does not)."""
-        self.recorder.flush()
-        self.safety.restart_speed_watch()
-
-    def _jog_setup(self) -> jogs.JogSetup:
-        return jogs.JogSetup(self.robot, self.cmd_q, self.dt, self.speed_mode,
-                             self._manual_cap(), self.frames.tool)
-
-    def _jog_refusal(self, verdict: guards.Verdict, direction: int) -> str:
-        """Why a jog may not start ('' when it may): guard, direction, lease."""
-        if not verdict:
-            return verdict.reason
-        return jogs.direction_refusal(direction) or self._needs_lease()
-
-    def _on_JogJoint(self, cmd: c.JogJoint) -> None:
-        why = self._jog_refusal(guards.can_jog(self._status_now(), cmd.axis), cmd.direction)
-        motion = why or jogs.joint_jog(self._jog_setup(), cmd)
-        if isinstance(motion, str):
-            return self._reject(cmd, motion)
-        self._start_continuous(cmd, motion, jog_axis=cmd.axis - 1)
-
-    def _on_JogCartesian(self, cmd: c.JogCartesian) -> None:
-        why = self._jog_refusal(guards.can_jog_cartesian(self._status_now(), cmd.axis),
-                                cmd.direction)
-        motion = why or jogs.cartesian_jog(self._jog_setup(), cmd, self.frames.jog_rotation(),
-                                           self.frames.jog_in_tool)
-        if isinstance(motion, str):
-            return self._reject(cmd, motion)
-        self._start_continuous(cmd, motion)
-
-    def _start_continuous(self, cmd: c.Command, motion: Motion, jog_axis: int | None = None
-                          ) -> None:
-        self._group_event(MotionEvent.JOG, jog_axis)
-        self.motion = motion
-        self.paused = False
-        self._reply(cmd, ReplyKind.ACCEPTED)
-
-    def _on_JogStop(self, cmd: c.JogStop) -> None:
-        if self.motion is not None and self.motion.continuous:
-            self.motion.release()
-        self._reply(cmd, ReplyKind.DONE)
-
-    def _queue_motion(self, cmd: c.Command) -> None:
-        s = self._status_now()
-        home = isinstance(cmd, c.Home)
-        v = guards.can_home(s) if home else guards.can_move(s)
-        if not v:
-            return self._reject(cmd, v)
-        if home and self._moving_or_queued():
-            return self._reject(cmd, "homing needs the group at standstill with no motion "
-                                     "queued")
-        lease = self._needs_lease()
-        if lease:
-            return self._reject(cmd, lease)
-        self.plans.submit(cmd)
-
-    _on_MoveJ = _queue_motion
-    _on_MoveL = _queue_motion
-    _on_MoveC = _queue_motion
-    _on_Dwell = _queue_motion
-    _on_Home = _queue_motion
-
-    def _on_Stop(self, cmd: c.Stop) -> None:
-        v = guards.can_stop(self._status_now())
-        if not v:
-            return self._reject(cmd, v)
-        self._reply(cmd, ReplyKind.ACCEPTED)
-        self.stop_held = True
-        self._group_event(MotionEvent.STOP)
-        self._abort_all("aborted by MC_Stop", keep_active=True)
-        self.stop_waiters.append(Waiter(cmd.id, cmd.type_name))
-
-    def _on_ReleaseStop(self, cmd: c.ReleaseStop) -> None:
-        if not self.stop_held:
-            return self._reject(cmd, "no stop is held")
-        self.stop_held = False
-        self._reply(cmd, ReplyKind.DONE)
-
-    def _on_Pause(self, cmd: c.Pause) -> None:
-        v = guards.can_pause(self._status_now())
-        if not v:
-            return self._reject(cmd, v)
-        self._reply(cmd, ReplyKind.ACCEPTED)
-        self.paused = True
-        if self.motion is not None:
-            self.motion.halt()
-        self.pause_waiters.append(Waiter(cmd.id, cmd.type_name))
-
-    def _on_Resume(self, cmd: c.Resume) -> None:
-        v = guards.can_resume(self._status_now())
-        if not v:
-            return self._reject(cmd, v)
-        lease = self._needs_lease()
-        if lease:
-            return self._reject(cmd, lease)
-        self.paused = False
-        if self.motion is not None:
-            self.motion.resume()
-        self._reply(cmd, ReplyKind.DONE)
-
-    def _on_Abort(self, cmd: c.Abort) -> None:
-        self._reply(cmd, ReplyKind.ACCEPTED)
-        self._abort_all("aborted", keep_active=True)
-        self.stop_waiters.append(Waiter(cmd.id, cmd.type_name))
-
-    def _on_EmergencyStop(self, cmd: c.EmergencyStop) -> None:
-        self._error_stop(ErrorKind.EMERGENCY_STOP, "emergency stop")
-        self._reply(cmd, ReplyKind.DONE)
-
-    def _on_StartRecording(self, cmd: c.StartRecording) -> None:
-        err = self.recorder.start(str(cmd.path))
-        if err:
-            return self._reject(cmd, err)
-        self._reply(cmd, ReplyKind.DONE)
-
-    def _on_StopRecording(self, cmd: c.StopRecording) -> None:
-        if not self.recorder.streaming:
-            return self._reject(cmd, "not recording")
-        path = self.recorder.stop()
-        failed = self.recorder.take_error()
-        if failed:
-            return self._reply(cmd, ReplyKind.FAILED, failed)
-        self._reply(cmd, ReplyKind.DONE, path)
-
-    def _on_InjectFault(self, cmd: c.InjectFault) -> None:
-        why = self.drives.inject(cmd.kind, cmd.axis)
-        if why:
-            return self._reject(cmd, why)
-        self._reply(cmd, ReplyKind.DONE)
-
-    def _on_SetCompensation(self, cmd: c.SetCompensation) -> None:
-        if self.drives.any_enabled:
-            return self._reject(cmd, "switch the power off before changing the coupling "
-                                     "compensation (the setpoints would jump)")
-        self.drives.compensation = bool(cmd.enabled)
-        self.drives.read()
-        self.cmd_q = self.drives.act_q
-        self._reply(cmd, ReplyKind.DONE)
-
-    def _on_ResetCycleStats(self, cmd: c.ResetCycleStats) -> None:
-        self.stats.reset()
-        self._reply(cmd, ReplyKind.DONE)
-
-    def _on_Shutdown(self, cmd: c.Shutdown) -> None:
-        """Brake whatever moves, disable the drives, then leave the cycle."""
-        if self.motion is not None or self.group is GroupState.MOVING:
-            self._finish_motion(failed="controller shut down", transition=False)
-            self.brake = EStopRamp(self.robot, self.cmd_q, self.cmd_v, self.dt)
-        self._abort_all("controller shut down", keep_active=False)
-        self._reply(cmd, ReplyKind.ACCEPTED)
-        self.shutdown_op = ShutdownOp(cmd.id, self.t + POWER_TIMEOUT_S)
 
     # ---- operations in progress -----------------------------------------------------------
     def _progress_shutdown(self) -> None:

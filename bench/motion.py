@@ -78,6 +78,8 @@ try:
 except ImportError:  # not installed: run from the checkout
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from _targets import finish, missed_targets
+
 # Keep the module level light: the motion process is spawned and imports this
 # file again as ``__mp_main__``; everything heavy is imported inside functions.
 
@@ -583,6 +585,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--quick", action="store_true", help="10 s windows (about 1 minute)")
     parser.add_argument("--window", type=float, default=None,
                         help="window length in seconds (overrides 60 / --quick 10)")
+    parser.add_argument("--no-fail", action="store_true",
+                        help="exit 0 even when a target is missed (for exploring)")
     args = parser.parse_args(argv)
     # Ctrl-C and SIGTERM both end in the cleanup below (SIGINT explicitly: a shell
     # starts background jobs with it ignored).
@@ -595,8 +599,23 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 130
     finally:
         _cleanup()
-    print(json.dumps(result))
+    finish(result, missed(result), ["--no-fail"] if args.no_fail else [])
     return 0
+
+
+def missed(out: dict[str, Any]) -> list[str]:
+    """The missed targets, by key (real-time scheduling must be granted to judge them)."""
+    checks = []
+    for p in (2, 1):
+        if not out.get(f"p{p}ms_fifo_granted"):
+            return [f"p{p}ms_fifo_granted = false (SCHED_FIFO not granted: run as root "
+                    "or with CAP_SYS_NICE to judge the cycle targets)"]
+        checks.append((f"p{p}ms_fifo_lateness_p99_us", out[f"p{p}ms_fifo_lateness_p99_us"],
+                       "<=", TARGET_P99_US))
+    checks.append(("p2ms_fifo_overruns", out["p2ms_fifo_overruns"], "<=", 0))
+    checks.append(("p1ms_fifo_overrun_pct", out["p1ms_fifo_overrun_pct"] or 0.0, "<=",
+                   TARGET_OVERRUN_PCT_1MS))
+    return missed_targets(checks)
 
 
 if __name__ == "__main__":

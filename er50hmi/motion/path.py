@@ -9,8 +9,11 @@ from the start to the end rotation by slerp (a constant-axis rotation).
 ``check_path`` tracks a path with the least-change IK from a start joint
 vector and reports, as a value, where (fraction of the path, joint, value)
 it would leave the joint ranges, change configuration, jump, or cross a
-singularity. ``find_start`` finds a start configuration that keeps the
-whole path feasible when one exists.
+singularity: the failure's kind is a :class:`PathFailure` member, its
+``detail`` the reason without the location, so callers compose their own
+messages from fields. ``find_start`` finds a start configuration that keeps
+the whole path feasible when one exists. :func:`drive` runs any of these
+generators to its end (headless callers and tests).
 """
 
 from __future__ import annotations
@@ -19,6 +22,8 @@ import math
 from abc import ABC, abstractmethod
 from collections.abc import Generator, Sequence
 from dataclasses import dataclass, field
+from enum import StrEnum
+from typing import TypeVar
 
 import numpy as np
 
@@ -38,6 +43,34 @@ JUMP_DEG_PER_SAMPLE = 10.0
 
 class PathError(ValueError):
     """A path that cannot be built (coincident or collinear points)."""
+
+
+class PathFailure(StrEnum):
+    """Why a path check failed (``OK`` when it did not).
+
+    A ``str`` Enum: ``check.kind == "singular"`` keeps working for callers
+    that compare with the old strings.
+    """
+
+    OK = "ok"
+    START_MISMATCH = "start_mismatch"  # the start joints are not at the path start
+    UNREACHABLE = "unreachable"        # a pose along the path is outside the workspace
+    OUT_OF_RANGE = "out_of_range"      # a joint would leave its range
+    CONFIG_CHANGE = "config_change"    # arm, elbow or wrist configuration would change
+    JUMP = "jump"                      # a joint would jump (a singularity crossed)
+    SINGULAR = "singular"              # too close to a wrist, elbow or shoulder singularity
+
+
+_T = TypeVar("_T")
+
+
+def drive(gen: Generator[None, None, _T]) -> _T:
+    """Run a planning generator to its end and return its value."""
+    while True:
+        try:
+            next(gen)
+        except StopIteration as stop:
+            return stop.value  # type: ignore[no-any-return]
 
 
 Vec3 = tuple[float, float, float]
@@ -230,10 +263,15 @@ class ArcPath(CartesianPath):
 
 @dataclass(frozen=True)
 class PathCheck:
-    """The outcome of tracking a path with IK; a value, never an exception."""
+    """The outcome of tracking a path with IK; a value, never an exception.
+
+    ``reason`` is the full text ("at 42.0 % of the line: J5 = ..."), what the
+    worker replies; ``detail`` the same without the location prefix, naming
+    the joint whenever ``joint`` is set; ``fraction`` says where.
+    """
 
     ok: bool
-    kind: str = "ok"  # ok | unreachable | out_of_range | config_change | jump | singular
+    kind: PathFailure = PathFailure.OK
     fraction: float = 1.0
     joint: int | None = None       # 1-based
     value_deg: float | None = None
@@ -241,6 +279,13 @@ class PathCheck:
     q_end_deg: tuple[float, ...] | None = None
     samples_u: tuple[float, ...] = field(default=(), repr=False)
     samples_q: tuple[tuple[float, ...], ...] = field(default=(), repr=False)
+    detail: str = ""
+
+
+def _failed(kind: PathFailure, u: float, where: str, detail: str, joint: int | None = None,
+            value_deg: float | None = None) -> PathCheck:
+    return PathCheck(False, kind, u, joint, value_deg,
+                     reason=f"{where}: {detail}" if where else detail, detail=detail)
 
 
 def sample_count(path: CartesianPath, step_mm: float = CHECK_STEP_MM,
@@ -257,12 +302,7 @@ def check_path(robot: Robot, path: CartesianPath, q_start_deg: Sequence[float],
     may leave its range or jump, and the wrist, elbow and shoulder must stay
     outside the robot file's stop thresholds.
     """
-    gen = iter_check_path(robot, path, q_start_deg, tool, n_samples)
-    while True:
-        try:
-            next(gen)
-        except StopIteration as stop:
-            return stop.value
+    return drive(iter_check_path(robot, path, q_start_deg, tool, n_samples))
 
 
 YIELD_EVERY = 2
@@ -279,8 +319,8 @@ def iter_check_path(robot: Robot, path: CartesianPath, q_start_deg: Sequence[flo
     p_start = path.position(0.0)
     gap = math.dist((m0[0][3], m0[1][3], m0[2][3]), p_start)
     if gap > 0.01:
-        return PathCheck(False, "start_mismatch", 0.0,
-                         reason=f"the start joints are {gap:.3f} mm away from the path start")
+        return _failed(PathFailure.START_MISMATCH, 0.0, "",
+                       f"the start joints are {gap:.3f} mm away from the path start")
     n = n_samples or sample_count(path)
     first = robot.inverse(path.pose_rows(0.0), near=q_prev, tool=tool)
     config = first.solution.config if first.ok and first.solution else None
@@ -294,19 +334,18 @@ def iter_check_path(robot: Robot, path: CartesianPath, q_start_deg: Sequence[flo
         where = f"at {100.0 * u:.1f} % of the {path.kind}"
         if not res.ok:
             if res.kind == "unreachable":
-                return PathCheck(False, "unreachable", u,
-                                 reason=f"{where}: {res.reason}")
+                return _failed(PathFailure.UNREACHABLE, u, where, res.reason)
             v = max(res.violations, key=lambda x: x.excess_deg)
-            return PathCheck(False, "out_of_range", u, v.joint, v.value_deg,
-                             reason=f"{where}: {v.describe()}")
+            return _failed(PathFailure.OUT_OF_RANGE, u, where, v.describe(), v.joint,
+                           v.value_deg)
         assert res.q_deg is not None and res.solution is not None
         q = tuple(float(x) for x in res.q_deg)
         if config is not None and res.solution.config != config:
             changed = [n for n, a, b in zip(("arm", "elbow", "wrist"), config,
                                             res.solution.config, strict=True) if a != b]
-            return PathCheck(False, "config_change", u,
-                             reason=f"{where}: needs a configuration change "
-                                    f"({', '.join(changed)}: {config} -> {res.solution.config})")
+            return _failed(PathFailure.CONFIG_CHANGE, u, where,
+                           f"needs a configuration change ({', '.join(changed)}: {config} -> "
+                           f"{res.solution.config})")
         jumps = [abs(a - b) for a, b in zip(q, q_prev, strict=True)]
         worst = max(range(6), key=lambda i: jumps[i])
         if jumps[worst] > JUMP_DEG_PER_SAMPLE:
@@ -315,24 +354,23 @@ def iter_check_path(robot: Robot, path: CartesianPath, q_start_deg: Sequence[flo
                 # The joint went round through +-180 deg: it would pass its range limit.
                 limit = robot.model.max_deg[worst] if q_prev[worst] > 0 else \
                     robot.model.min_deg[worst]
-                return PathCheck(False, "out_of_range", u, worst + 1, limit,
-                                 reason=f"{where}: J{worst + 1} would pass its range "
-                                        f"limit {limit:g} deg")
-            return PathCheck(False, "jump", u, worst + 1, q[worst],
-                             reason=f"{where}: J{worst + 1} would jump {jumps[worst]:.1f} deg "
-                                    "(singularity crossed)")
+                return _failed(PathFailure.OUT_OF_RANGE, u, where,
+                               f"J{worst + 1} would pass its range limit {limit:g} deg",
+                               worst + 1, limit)
+            return _failed(PathFailure.JUMP, u, where,
+                           f"J{worst + 1} would jump {jumps[worst]:.1f} deg (singularity "
+                           f"crossed)", worst + 1, q[worst])
         sd = robot.singularity(q)
         if sd.wrist_deg < thr.wrist_stop_deg and not (k == n and sd.wrist_deg == 0.0):
-            return PathCheck(False, "singular", u, 5, q[4],
-                             reason=f"{where}: wrist singularity (J5 = {q[4]:.3f} deg)")
+            return _failed(PathFailure.SINGULAR, u, where,
+                           f"wrist singularity (J5 = {q[4]:.3f} deg)", 5, q[4])
         if sd.elbow_deg < thr.elbow_stop_deg:
-            return PathCheck(False, "singular", u, 3, q[2],
-                             reason=f"{where}: elbow singularity (arm stretched, "
-                                    f"J3 = {q[2]:.3f} deg)")
+            return _failed(PathFailure.SINGULAR, u, where,
+                           f"elbow singularity (arm stretched, J3 = {q[2]:.3f} deg)", 3, q[2])
         if sd.shoulder_mm < thr.shoulder_stop_mm:
-            return PathCheck(False, "singular", u, 1, q[0],
-                             reason=f"{where}: shoulder singularity (wrist centre "
-                                    f"{sd.shoulder_mm:.1f} mm from the J1 axis)")
+            return _failed(PathFailure.SINGULAR, u, where,
+                           f"shoulder singularity (wrist centre {sd.shoulder_mm:.1f} mm from "
+                           f"the J1 axis)", 1, q[0])
         us.append(u)
         qs.append(q)
         q_prev = q
@@ -347,12 +385,7 @@ def find_start(robot: Robot, path: CartesianPath, near_deg: Sequence[float],
     in-range solution, nearest first. Returns (q_start, its check) or
     (None, the first failure).
     """
-    gen = iter_find_start(robot, path, near_deg, tool)
-    while True:
-        try:
-            next(gen)
-        except StopIteration as stop:
-            return stop.value
+    return drive(iter_find_start(robot, path, near_deg, tool))
 
 
 def iter_find_start(robot: Robot, path: CartesianPath, near_deg: Sequence[float],
@@ -372,5 +405,7 @@ def iter_find_start(robot: Robot, path: CartesianPath, near_deg: Sequence[float]
             first_fail = chk
     if first_fail is None:
         res = robot.inverse(start, near=near, tool=tool)
-        first_fail = PathCheck(False, res.kind, 0.0, reason=f"at the start: {res.reason}")
+        kind = (PathFailure.OUT_OF_RANGE if res.kind == "out_of_range"
+                else PathFailure.UNREACHABLE)
+        first_fail = _failed(kind, 0.0, "at the start", res.reason)
     return None, first_fail

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from er50hmi.kinematics.robot import Robot
-from er50hmi.motion.path import CartesianPath, iter_check_path, iter_find_start
+from er50hmi.motion.path import CartesianPath, drive, iter_check_path, iter_find_start
 from er50hmi.motion.speeds import MANUAL_PLAN_SHARE
 
 # Shares of each joint's limits a planned path may use: the rest is kept
@@ -26,6 +26,8 @@ JOINT_SPEED_SHARE = 0.97
 JOINT_ACCEL_SHARE = 0.5
 JOINT_JERK_SHARE = 0.5
 MOVEJ_SAMPLES = 64
+# A MoveJ's speed is a share of every joint's maximum speed: above 0, at most all of it.
+MOVEJ_SPEED_MAX_PERCENT = 100.0
 
 
 @dataclass(frozen=True)
@@ -160,8 +162,9 @@ def plan_movej(ctx: PlanContext, q0: Sequence[float], q1: Sequence[float],
     viol = robot.violations(q1t)
     if viol:
         return Rejection(f"MoveJ target out of range: {viol[0].describe()}")
-    if not 0.0 < speed_percent <= 100.0:
-        return Rejection(f"MoveJ speed {speed_percent:g} % is outside 0 < speed <= 100")
+    if not 0.0 < speed_percent <= MOVEJ_SPEED_MAX_PERCENT:
+        return Rejection(f"MoveJ speed {speed_percent:g} % is outside 0 < speed <= "
+                         f"{MOVEJ_SPEED_MAX_PERCENT:g}")
     yield
     frac = speed_percent / 100.0
     m = robot.model
@@ -236,8 +239,4 @@ def plan_cartesian(ctx: PlanContext, path: CartesianPath, q0: Sequence[float],
 
 def run_to_end(gen: Generator[None, None, object]) -> object:
     """Run a plan generator to completion (headless / tests)."""
-    while True:
-        try:
-            next(gen)
-        except StopIteration as stop:
-            return stop.value
+    return drive(gen)

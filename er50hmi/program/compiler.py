@@ -18,14 +18,21 @@ Rules (docs/language.md is the manual):
 - After an error the robot's position is "lost" until the next MoveJ, so one
   mistake does not cascade into a diagnostic on every later line.
 
+Bounded on any input (docs/language.md, "Limits"): a program over
+:data:`MAX_PROGRAM_BYTES` is refused before parsing; every number is checked
+where it is read (finite, and inside the range its use allows, see the
+limits below) before it reaches the kinematics; repeats of one kind of
+diagnostic stop after :data:`DIAGNOSTICS_PER_KIND` with one "... and N more";
+did-you-mean searches are indexed (:class:`~er50hmi.program.syntax.NameIndex`).
+
 :func:`compile_program` never raises: a bug inside becomes an "internal
-compiler error" diagnostic (which the property tests look for).
+compiler error" diagnostic at the statement being compiled, and every other
+statement is still checked (the fuzz tests look for these).
 """
 
 from __future__ import annotations
 
 import math
-import re
 import traceback
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -35,10 +42,11 @@ import numpy as np
 
 from er50hmi.kinematics import Frame, Robot, load_robot
 from er50hmi.kinematics.orientation import matrix_to_pose
-from er50hmi.motion.path import ArcPath, LinePath, PathError, check_path
+from er50hmi.motion.path import ArcPath, LinePath, PathError, PathFailure, check_path
+from er50hmi.motion.planner import MOVEJ_SPEED_MAX_PERCENT
 from er50hmi.program import geometry as geo
 from er50hmi.program.diagnostics import Diagnostic, Severity, sort_key
-from er50hmi.program.lexer import CANONICAL, STATEMENT_KEYWORDS
+from er50hmi.program.lexer import CANONICAL, STATEMENT_KEYWORDS, shown_number, split_lines
 from er50hmi.program.model import (
     CompileResult,
     Joints,
@@ -60,6 +68,7 @@ from er50hmi.program.syntax import (
     Label,
     Lst,
     Name,
+    NameIndex,
     Num,
     PointSyntax,
     Span,
@@ -76,7 +85,22 @@ POSE_TOL_MM = 0.01
 POSE_TOL_DEG = 0.01
 # Two joint vectors closer than this (every joint) are the same configuration.
 JOINT_TOL_DEG = 0.01
-_WHERE_PREFIX = re.compile(r"^at [-+0-9.e]+ % of the \w+: ")
+
+# ---- limits of the language (docs/language.md, "Limits") ------------------------------
+# Larger program text is refused before it is parsed (time and memory stay bounded).
+MAX_PROGRAM_BYTES = 1_048_576
+# Diagnostics of one kind listed before a single "... and N more" stands for the rest.
+DIAGNOSTICS_PER_KIND = 100
+# |x|, |y|, |z| of a pose: far beyond any arm's reach, small enough that the
+# kinematics and the path geometry (squares of distances) stay finite.
+POSE_POSITION_LIMIT_MM = 100_000.0
+# |a|, |b|, |c| of a pose: one full turn either way.
+POSE_ANGLE_LIMIT_DEG = 360.0
+# The worker's Dwell refuses non-finite and negative times; the language also
+# bounds a Wait to one day, so a typo (Wait 1e9) fails here, not on the robot.
+WAIT_MAX_S = 86_400.0
+# A Jump's repeat count: a whole number from 0 to this.
+JUMP_REPEAT_MAX = 1_000_000_000
 
 ToolSpec = str | Frame | None
 
@@ -98,14 +122,40 @@ def compile_program(source: str, file: str = "<program>", robot: Robot | None = 
     ``start_joints``: the joints the least-change IK of a first pose-form
     MoveJ starts from (default: the robot's home vector).
     """
+    too_big = _size_problem(source, file)
+    if too_big is not None:
+        return CompileResult(False, (too_big,), None)
+    compiler: _Compiler | None = None
     try:
         rob = robot if robot is not None else _default_robot()
-        return _Compiler(source, file, rob, tool, tools, start_joints).run()
-    except Exception as exc:
-        where = traceback.extract_tb(exc.__traceback__)[-1]
-        msg = (f"internal compiler error: {type(exc).__name__}: {exc} "
-               f"(at {where.filename.rsplit('/', 1)[-1]}:{where.lineno})")
-        return CompileResult(False, (Diagnostic(file, 1, 1, msg, Severity.ERROR),), None)
+        compiler = _Compiler(source, file, rob, tool, tools, start_joints)
+        return compiler.run()
+    except Exception as exc:  # outside any statement (the options): keep what was found
+        diags = list(compiler.diags) if compiler is not None else []
+        diags.append(Diagnostic(file, 1, 1, f"internal compiler error: {_exc_text(exc)}"))
+        return CompileResult(False, tuple(sorted(dict.fromkeys(diags), key=sort_key)), None)
+
+
+def program_size_message(file: str, size: int) -> str:
+    return (f"{file} is {size:,} bytes, larger than the limit of {MAX_PROGRAM_BYTES:,} bytes "
+            f"(1 MiB) for a program: it was not checked; split it into smaller programs")
+
+
+def _size_problem(source: str, file: str) -> Diagnostic | None:
+    # A character is 1 to 4 bytes of UTF-8: only count bytes when it matters.
+    if len(source) * 4 <= MAX_PROGRAM_BYTES:
+        return None
+    size = len(source) if len(source) > MAX_PROGRAM_BYTES else \
+        len(source.encode("utf-8", "surrogatepass"))
+    if size <= MAX_PROGRAM_BYTES:
+        return None
+    return Diagnostic(file, 1, 1, program_size_message(file, size))
+
+
+def _exc_text(exc: BaseException) -> str:
+    where = traceback.extract_tb(exc.__traceback__)[-1] if exc.__traceback__ else None
+    at = f" (at {where.filename.rsplit('/', 1)[-1]}:{where.lineno})" if where else ""
+    return f"{type(exc).__name__}: {str(exc)[:200]}{at}"
 
 
 # ---- helpers -------------------------------------------------------------------------
@@ -120,7 +170,7 @@ def _fmt(values: Sequence[float], digits: int = 3) -> str:
 
 def _describe(node: Arg) -> str:
     if isinstance(node, Num):
-        return f"number {node.text}"
+        return f"number {shown_number(node.text)}"
     if isinstance(node, Name):
         return f"name '{node.text}'"
     if isinstance(node, Str):
@@ -158,6 +208,9 @@ class _Here:
     line: int = 0             # the statement that left the robot here
 
 
+_POSE_LIMITS = (*((axis, POSE_POSITION_LIMIT_MM, "mm") for axis in "xyz"),
+                *((axis, POSE_ANGLE_LIMIT_DEG, "deg") for axis in "abc"))
+
 _START = _Here("start")
 _LOST = _Here("lost")
 
@@ -176,12 +229,10 @@ class _Target:
 class _PathOutcome:
     ok: bool
     q_end: Joints | None = None
-    kind: str = ""
+    kind: PathFailure = PathFailure.OK
     fraction: float = 0.0
-    joint: int | None = None
-    value_deg: float | None = None
-    reason: str = ""
-    construct_error: bool = False
+    detail: str = ""               # the planner's reason without its location
+    construct_error: bool = False  # the path could not be built (or the planner failed)
 
 
 @dataclass(frozen=True)
@@ -200,17 +251,13 @@ class _LabelInfo:
     span: Span
 
 
-def _kind_phrase(kind: str, reason: str) -> str:
-    k = f"{kind} {reason}".lower()
-    if "singular" in k:
-        return "crosses a singularity"
-    if "config" in k or "flip" in k or "branch" in k:
-        return "needs a configuration change"
-    if "range" in k or "limit" in k:
-        return "leaves the joint ranges"
-    if "reach" in k or "workspace" in k:
-        return "leaves the workspace"
-    return "cannot be followed"
+_KIND_PHRASE: dict[PathFailure, str] = {
+    PathFailure.SINGULAR: "crosses a singularity",
+    PathFailure.JUMP: "crosses a singularity",
+    PathFailure.CONFIG_CHANGE: "needs a configuration change",
+    PathFailure.OUT_OF_RANGE: "leaves the joint ranges",
+    PathFailure.UNREACHABLE: "leaves the workspace",
+}
 
 
 # ---- the compiler -----------------------------------------------------------------------
@@ -221,8 +268,11 @@ class _Compiler:
         self.source = source
         self.file = file
         self.robot = robot
-        self.lines = source.split("\n")
+        self.lines = split_lines(source)
         self.diags: list[Diagnostic] = []
+        self._kind_count: dict[tuple[str, Severity], int] = {}
+        self._first_omitted: dict[tuple[str, Severity], tuple[int, int]] = {}
+        self._point_index: NameIndex | None = None
         self.tools = self._tool_table(tools)
         self.initial_tool = self._initial_tool(tool)
         self.tool = self.initial_tool
@@ -252,13 +302,41 @@ class _Compiler:
             return text[1:] if line == 1 and text.startswith("\ufeff") else text
         return ""
 
+    def room(self, kind: str, severity: Severity = Severity.ERROR) -> bool:
+        """Whether one more diagnostic of ``kind`` is still listed (not just counted)."""
+        return self._kind_count.get((kind, severity), 0) < DIAGNOSTICS_PER_KIND
+
     def add(self, line: int, col: int, message: str,
-            severity: Severity = Severity.ERROR) -> None:
+            severity: Severity = Severity.ERROR, kind: str = "") -> None:
+        key = (kind, severity)
+        n = self._kind_count.get(key, 0)
+        self._kind_count[key] = n + 1
+        if n >= DIAGNOSTICS_PER_KIND:
+            self._first_omitted.setdefault(key, (line, col))
+            return
         self.diags.append(Diagnostic(self.file, line, col, message, severity,
                                      self._line_text(line)))
 
-    def at(self, span: Span, message: str, severity: Severity = Severity.ERROR) -> None:
-        self.add(span.line, span.col, message, severity)
+    def at(self, span: Span, message: str, severity: Severity = Severity.ERROR,
+           kind: str = "") -> None:
+        self.add(span.line, span.col, message, severity, kind)
+
+    def _omitted(self) -> None:
+        """One "... and N more" per kind that went over the cap, where the first omitted was."""
+        for key, (line, col) in self._first_omitted.items():
+            kind, severity = key
+            more = self._kind_count[key] - DIAGNOSTICS_PER_KIND
+            what = f" of this kind ({kind})" if kind else ""
+            self.diags.append(Diagnostic(
+                self.file, line, col, f"... and {more:,} more {severity}s{what}, from here on "
+                                      f"(only the first {DIAGNOSTICS_PER_KIND} are listed)",
+                severity, self._line_text(line)))
+
+    def _internal(self, span: Span, what: str, exc: BaseException) -> None:
+        """A compiler bug in one statement: say which, keep everything else."""
+        self.at(span, f"internal compiler error while checking the {what} at "
+                      f"{self.file}:{span.line}:{span.col}: {_exc_text(exc)}; the other "
+                      f"statements were still checked", kind="internal compiler error")
 
     # ---- tools -------------------------------------------------------------------------
     def _make_tool(self, name: str, pose: Sequence[float]) -> _Tool:
@@ -289,11 +367,12 @@ class _Compiler:
 
     def _unknown_tool(self, span: Span, name: str, what: str) -> None:
         msg = f"{what}unknown tool '{name}'"
-        guess = suggest(name, list(self.tools))
-        if guess:
-            msg += f"; did you mean '{guess}'?"
-        msg += f" (known tools: {', '.join(sorted(self.tools))})"
-        self.at(span, msg)
+        if self.room("unknown tool"):
+            guess = suggest(name, list(self.tools))
+            if guess:
+                msg += f"; did you mean '{guess}'?"
+            msg += f" (known tools: {', '.join(sorted(self.tools))})"
+        self.at(span, msg, kind="unknown tool")
 
     # ---- kinematics, cached ---------------------------------------------------------------
     def _matrix(self, pose: Pose) -> list[list[float]]:
@@ -332,18 +411,34 @@ class _Compiler:
         return "; ".join(v.describe() for v in bad)
 
     # ---- argument helpers --------------------------------------------------------------
-    def _numbers(self, tup: Tup, n: int, count_msg: str, what: str) -> tuple[float, ...] | None:
+    def _numbers(self, tup: Tup, n: int, count_msg: str, what: str,
+                 limits: Sequence[tuple[str, float, str]] = ()) -> tuple[float, ...] | None:
+        """``n`` plain numbers; ``limits[i]`` = (name, bound, unit) bounds value i to ±bound.
+
+        A number too large for a double was reported by the scanner at its own
+        position: it only fails the tuple here.
+        """
         if len(tup.items) != n:
-            self.at(tup.span, count_msg.format(got=len(tup.items)))
+            self.at(tup.span, count_msg.format(got=len(tup.items)), kind="value count")
             return None
         out: list[float] = []
         ok = True
         for i, item in enumerate(tup.items):
             if not isinstance(item, Num):
-                self.at(item.span, f"{what} {i + 1} must be a number, got {_describe(item)}")
+                self.at(item.span, f"{what} {i + 1} must be a number, got {_describe(item)}",
+                        kind="value type")
                 ok = False
             elif item.unit:
-                self.at(item.span, f"{what} {i + 1} takes no unit, got '{item.unit}'")
+                self.at(item.span, f"{what} {i + 1} takes no unit, got '{item.unit}'",
+                        kind="value type")
+                ok = False
+            elif not math.isfinite(item.value):
+                ok = False
+            elif limits and abs(item.value) > limits[i][1]:
+                name, bound, unit = limits[i]
+                self.at(item.span, f"{what} {i + 1} ({name}) is {shown_number(item.text)} "
+                                   f"{unit}, outside -{_num(bound)} .. {_num(bound)} {unit}",
+                        kind="number out of range")
                 ok = False
             else:
                 out.append(item.value)
@@ -351,7 +446,7 @@ class _Compiler:
 
     def _pose_of(self, tup: Tup, what: str) -> Pose | None:
         return self._numbers(tup, 6, what + " has 6 values (x, y, z, a, b, c), got {got}",
-                             "pose value")  # type: ignore[return-value]
+                             "pose value", _POSE_LIMITS)  # type: ignore[return-value]
 
     def _joints_of(self, tup: Tup, what: str) -> Joints | None:
         q = self._numbers(tup, 6, what + " need 6 values (q1, ..., q6), got {got}", "joint value")
@@ -366,37 +461,47 @@ class _Compiler:
     def _speed_pct(self, node: Arg) -> float | None:
         if not isinstance(node, Num):
             self.at(node.span, f"MoveJ speed must be a number (% of the maximum joint speeds), "
-                               f"got {_describe(node)}")
+                               f"got {_describe(node)}", kind="speed")
             return None
         if node.unit not in ("", "%"):
             self.at(node.span, f"MoveJ speed is in % of the maximum joint speeds, not "
-                               f"'{node.unit}'")
+                               f"'{node.unit}'", kind="speed")
             return None
+        if not math.isfinite(node.value):
+            return None  # the scanner said the number is too large
         if node.value <= 0.0:
-            self.at(node.span, f"MoveJ speed must be above 0 %, got {node.text}")
+            self.at(node.span, f"MoveJ speed must be above 0 %, got "
+                               f"{shown_number(node.text)}", kind="speed")
             return None
-        if node.value > 100.0:
-            self.at(node.span, f"MoveJ speed must be at most 100 % (of the maximum joint "
-                               f"speeds), got {_num(node.value)} %")
+        if node.value > MOVEJ_SPEED_MAX_PERCENT:
+            self.at(node.span, f"MoveJ speed must be at most {_num(MOVEJ_SPEED_MAX_PERCENT)} % "
+                               f"(of the maximum joint speeds), got "
+                               f"{shown_number(node.text)} %", kind="speed")
             return None
         return node.value
 
     def _speed_mm_s(self, node: Arg, kind: str) -> float | None:
         what = "Speed" if kind == "Speed" else f"{kind} speed"
         if not isinstance(node, Num):
-            self.at(node.span, f"{what} must be a number (mm/s), got {_describe(node)}")
+            self.at(node.span, f"{what} must be a number (mm/s), got {_describe(node)}",
+                    kind="speed")
             return None
         if node.unit not in ("", "mm/s"):
-            self.at(node.span, f"{what} is in mm/s, not '{node.unit}'")
+            self.at(node.span, f"{what} is in mm/s, not '{node.unit}'", kind="speed")
             return None
         v = node.value
+        if not math.isfinite(v):
+            return None  # the scanner said the number is too large
         if v <= 0.0:
-            self.at(node.span, f"{what} must be above 0 mm/s, got {node.text}")
+            self.at(node.span, f"{what} must be above 0 mm/s, got {shown_number(node.text)}",
+                    kind="speed")
             return None
+        # The planner refuses the same: 0 < speed <= the robot file's maximum TCP speed.
         vmax = self.cart.max_tcp_speed_mm_s
         if v > vmax:
-            self.at(node.span, f"{what} {_num(v)} mm/s is above the robot's maximum TCP "
-                               f"speed of {_num(vmax)} mm/s")
+            shown = _num(v) if v < 1e9 else shown_number(node.text)
+            self.at(node.span, f"{what} {shown} mm/s is above the robot's maximum TCP "
+                               f"speed of {_num(vmax)} mm/s", kind="speed")
             return None
         if v > self.manual_cap:
             who = ("the MoveL and MoveC statements after it run" if kind == "Speed"
@@ -412,14 +517,17 @@ class _Compiler:
         if p is None:
             if name not in self.broken_points:
                 msg = f"undefined point '{name}'"
-                guess = suggest(name, list(self.points) + list(self.broken_points))
-                if guess:
-                    msg += f"; did you mean {guess}?"
-                self.at(node.span, msg)
+                if self.room("undefined point"):
+                    if self._point_index is None:  # all points are declared by now
+                        self._point_index = NameIndex([*self.points, *self.broken_points])
+                    guess = self._point_index.suggest(name)
+                    if guess:
+                        msg += f"; did you mean {guess}?"
+                self.at(node.span, msg, kind="undefined point")
             return None
         if p.tool != self.tool.name:
             self.at(node.span, f"point {name} was taught with tool '{p.tool}' but the active "
-                               f"tool is '{self.tool.name}'")
+                               f"tool is '{self.tool.name}'", kind="tool mismatch")
             return None
         return p
 
@@ -462,17 +570,27 @@ class _Compiler:
     def run(self) -> CompileResult:
         parsed = parse(self.source)
         for issue in parsed.issues:
-            self.add(issue.line, issue.col, issue.message, Severity(issue.severity))
+            self.add(issue.line, issue.col, issue.message, Severity(issue.severity), issue.kind)
         items = parsed.items
         for item in items:
             if isinstance(item, PointSyntax):
-                self._declare(item)
+                try:
+                    self._declare(item)
+                except Exception as exc:
+                    self._internal(item.span, f"declaration of point {item.name.text}", exc)
+                    self.broken_points.add(item.name.text)
         for item in items:
             if isinstance(item, Label):
                 self._label(item)
             elif isinstance(item, Command):
                 self._spelling(item.keyword, item.kind, item.span)
-                self._command(item)
+                steps = len(self.steps)
+                try:
+                    self._command(item)
+                except Exception as exc:
+                    self._internal(item.span, f"{item.kind} statement", exc)
+                    del self.steps[steps:]  # keep one slot per statement, as the handlers do
+                    self._fail()
             elif isinstance(item, PointSyntax):
                 self._spelling(item.keyword, "Point", item.span)
             elif isinstance(item, BadStatement):
@@ -484,7 +602,12 @@ class _Compiler:
             first = next(it for it in items if not isinstance(it, Label))
             self.at(first.span, "the program has no MoveJ, MoveL, MoveC, Wait or Jump "
                                 "statement: there is nothing to run", Severity.WARNING)
-        self._flow_checks()
+        try:
+            self._flow_checks()
+        except Exception as exc:
+            self.add(1, 1, f"internal compiler error in the control-flow checks: "
+                           f"{_exc_text(exc)}", kind="internal compiler error")
+        self._omitted()
         diags = sorted(dict.fromkeys(self.diags), key=sort_key)
         ok = not any(d.severity == Severity.ERROR for d in diags)
         points = tuple(self.points.values())
@@ -506,7 +629,7 @@ class _Compiler:
         name = item.name.text
         if name in self.point_lines:
             self.at(item.name.span, f"duplicate point '{name}': already declared at line "
-                                    f"{self.point_lines[name]}")
+                                    f"{self.point_lines[name]}", kind="duplicate point")
             return
         self.point_lines[name] = item.name.span.line
         pose = self._pose_of(item.pose, f"point {name}: the pose")
@@ -549,7 +672,8 @@ class _Compiler:
     def _label(self, item: Label) -> None:
         if item.name in self.labels:
             first = self.labels[item.name].span.line
-            self.at(item.span, f"duplicate label '{item.name}': already defined at line {first}")
+            self.at(item.span, f"duplicate label '{item.name}': already defined at line {first}",
+                    kind="duplicate label")
             return
         self.labels[item.name] = _LabelInfo(len(self.steps), item.span)
 
@@ -809,20 +933,18 @@ class _Compiler:
         out = self._check_path(kind, poses, q0, self.tool)
         if not out.ok:
             if out.construct_error:
-                self.at(c.span, f"{stmt}: {out.reason}")
+                self.at(c.span, f"{stmt}: {out.detail}", kind="path")
                 return None
             f = min(max(out.fraction, 0.0), 1.0)
             p = (geo.line_point(poses[0], poses[1], f) if kind == "line"
                  else geo.arc_point(poses[0], poses[1], poses[2], f))
             route = " to ".join((names[0], names[-1])) if kind == "line" else \
                 f"{names[0]} via {names[1]} to {names[2]}"
-            # The planner says "at 42.0 % of the line: ..."; we say where ourselves.
-            reason = _WHERE_PREFIX.sub("", out.reason) or out.kind
-            named = f"J{out.joint}" in reason
-            if out.joint is not None and out.value_deg is not None and not named:
-                reason += f" (J{out.joint} = {out.value_deg:.3f} deg)"
-            self.at(c.span, f"{stmt} path from {route} {_kind_phrase(out.kind, reason)} at "
-                            f"{100.0 * f:.1f} % of the way, near {_fmt(p, 1)} mm: {reason}")
+            # The planner's detail names the joint when one is at fault; we say where.
+            phrase = _KIND_PHRASE.get(out.kind, "cannot be followed")
+            self.at(c.span, f"{stmt} path from {route} {phrase} at {100.0 * f:.1f} % of the "
+                            f"way, near {_fmt(p, 1)} mm: {out.detail or out.kind.value}",
+                    kind="path")
             return None
         else:
             q_end = out.q_end if out.q_end is not None else q1_guess
@@ -853,18 +975,17 @@ class _Compiler:
         try:
             path = LinePath(*mats) if kind == "line" else ArcPath(*mats)
         except PathError as exc:
-            out = _PathOutcome(False, reason=str(exc), construct_error=True)
+            out = _PathOutcome(False, detail=str(exc), construct_error=True)
         else:
             try:
                 pc = check_path(self.robot, path, q0, tool=tool.matrix)
             except Exception as exc:  # a planner bug is reported, not raised
-                out = _PathOutcome(False, reason=f"the path planner failed: "
-                                                 f"{type(exc).__name__}: {exc}",
+                out = _PathOutcome(False, detail=f"the path planner failed: {_exc_text(exc)}",
                                    construct_error=True)
             else:
                 q_end = tuple(float(v) for v in pc.q_end_deg) if pc.q_end_deg else None
-                out = _PathOutcome(pc.ok, q_end, pc.kind, float(pc.fraction), pc.joint,
-                                   pc.value_deg, pc.reason)
+                out = _PathOutcome(pc.ok, q_end, PathFailure(pc.kind), float(pc.fraction),
+                                   pc.detail)
         self._path_cache[key] = out
         return out
 
@@ -892,8 +1013,17 @@ class _Compiler:
             self.steps.append(None)
             return
         seconds = node.value / 1000.0 if node.unit == "ms" else node.value
+        if not math.isfinite(seconds):  # the scanner said the number is too large
+            self.steps.append(None)
+            return
         if seconds < 0.0:
-            self.at(node.span, f"Wait time must be 0 s or more, got {node.text}")
+            self.at(node.span, f"Wait time must be 0 s or more, got {shown_number(node.text)}",
+                    kind="wait time")
+            self.steps.append(None)
+            return
+        if seconds > WAIT_MAX_S:
+            self.at(node.span, f"Wait time must be at most {_num(WAIT_MAX_S)} s (one day), got "
+                               f"{shown_number(node.text)}", kind="wait time")
             self.steps.append(None)
             return
         self.steps.append(Wait(c.span.line, c.span.col, seconds))
@@ -914,11 +1044,17 @@ class _Compiler:
         repeat: int | None = None
         if len(args) == 2:
             node = args[1]
-            if (not isinstance(node, Num) or node.unit or node.value < 0
+            if isinstance(node, Num) and not math.isfinite(node.value):
+                ok = False  # the scanner said the number is too large
+            elif (not isinstance(node, Num) or node.unit or node.value < 0
                     or node.value != math.floor(node.value)):
-                shown = node.text if isinstance(node, Num) else _describe(node)
+                shown = shown_number(node.text) if isinstance(node, Num) else _describe(node)
                 self.at(node.span, f"Jump repeat count must be a whole number 0 or more, "
-                                   f"got {shown}")
+                                   f"got {shown}", kind="jump count")
+                ok = False
+            elif node.value > JUMP_REPEAT_MAX:
+                self.at(node.span, f"Jump repeat count must be at most {JUMP_REPEAT_MAX:,}, got "
+                                   f"{shown_number(node.text)}", kind="jump count")
                 ok = False
             else:
                 repeat = int(node.value)
@@ -955,17 +1091,23 @@ class _Compiler:
 
     # ---- after the pass ----------------------------------------------------------------
     def _resolve_jumps(self) -> None:
+        index: NameIndex | None = None
         for pj in self.jumps:
             info = self.labels.get(pj.label.text)
             if info is None:
                 msg = f"undefined label '{pj.label.text}'"
-                guess = suggest(pj.label.text, list(self.labels))
-                if guess:
-                    msg += f"; did you mean {guess}?"
-                self.at(pj.label.span, msg)
+                if self.room("undefined label"):
+                    index = index or NameIndex(self.labels)
+                    guess = index.suggest(pj.label.text)
+                    if guess:
+                        msg += f"; did you mean {guess}?"
+                self.at(pj.label.span, msg, kind="undefined label")
                 continue
             self.steps[pj.index] = Jump(pj.line, pj.col, info.index, pj.label.text, pj.repeat)
-            self._check_arrival(pj, info)
+            try:
+                self._check_arrival(pj, info)
+            except Exception as exc:
+                self._internal(pj.label.span, f"Jump to {pj.label.text}", exc)
 
     def _check_arrival(self, pj: _PendingJump, info: _LabelInfo) -> None:
         """A Jump must land where the MoveL/MoveC after its label was checked from."""

@@ -7,12 +7,19 @@ not in the language becomes a diagnostic and is skipped, so the parser always
 gets a token stream and the compiler can report every error in one pass.
 
 Positions are 1-based lines and columns counted in characters; a leading
-UTF-8 BOM is skipped and does not count as a column. ``\\r\\n`` line ends work
-because ``\\r`` is whitespace.
+UTF-8 BOM is skipped and does not count as a column. A line ends at ``\\n``,
+``\\r\\n`` or a lone ``\\r`` (old Mac files), the same three an editor
+breaks lines at, so every position names a line the user can see
+(:func:`split_lines` is the one definition).
+
+Numbers are checked here for what does not depend on their meaning: a number
+too large for a double (``1e999``) is a diagnostic at its own position; the
+compiler checks the range each use allows.
 """
 
 from __future__ import annotations
 
+import math
 import re
 import unicodedata
 from dataclasses import dataclass
@@ -44,17 +51,44 @@ _NUMBER_BODY = r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?"
 # A unit may follow a number on the same line; the look-ahead keeps "s" of "sec" a name.
 _UNIT = r"(?:[ \t]*(?P<unit>%|mm/s|ms|s)(?![\w/]))?"
 _MASTER = re.compile(
-    r"(?P<ws>[ \t\r\f\v\ufeff\u00a0\u3000]+)"
-    r"|(?P<nl>\n)"
+    r"(?P<ws>[ \t\f\v\ufeff\u00a0\u3000]+)"
+    r"|(?P<nl>\r\n|\r|\n)"
     r"|(?P<comment>(?://|#)[^\r\n]*)"
     rf"|(?P<number>{_NUMBER_BODY}{_UNIT})"
     r"|(?P<name>[^\W\d]\w*)"
-    r"|(?P<string>\"[^\"\n]*\"?)"
+    r"|(?P<string>\"[^\"\r\n]*\"?)"
     r"|(?P<punct>[()\[\],;:=])"
     r"|(?P<wide>[（）［］【】，；：＝、])"
     r"|(?P<bad>.)"
 )
 NUMBER_RE = re.compile(rf"(?P<value>{_NUMBER_BODY}){_UNIT}")
+_LINE_END = re.compile(r"\r\n|\r|\n")
+# Number text longer than this is shortened in messages (a 1 MB number stays readable).
+SHOWN_NUMBER_CHARS = 24
+
+
+def split_lines(text: str) -> list[str]:
+    """The lines of ``text`` as the scanner counts them (``\\n``, ``\\r\\n`` or ``\\r``)."""
+    return _LINE_END.split(text)
+
+
+def line_col(text: str, offset: int) -> tuple[int, int]:
+    """1-based line and column of character ``offset`` in ``text`` (BOM not a column)."""
+    head = text[:offset]
+    ends = list(_LINE_END.finditer(head))
+    line = len(ends) + 1
+    start = ends[-1].end() if ends else 0
+    col = offset - start + 1
+    if not ends and head.startswith("\ufeff"):
+        col -= 1
+    return line, max(col, 1)
+
+
+def shown_number(text: str) -> str:
+    """A number's text for a message, shortened when it is very long."""
+    if len(text) <= SHOWN_NUMBER_CHARS:
+        return text
+    return f"{text[:SHOWN_NUMBER_CHARS - 4]}... ({len(text):,} characters)"
 
 
 @dataclass(frozen=True)
@@ -62,6 +96,7 @@ class LexIssue:
     line: int
     col: int
     message: str
+    kind: str = "unexpected character"  # what repeats of it are counted as
 
 
 @dataclass(frozen=True)
@@ -114,7 +149,7 @@ def tokenize(text: str) -> Lexed:
             continue
         if kind == "nl":
             line += 1
-            line_start = start + 1
+            line_start = m.end()
             continue
         end = m.end()
         value = m.group()
@@ -123,6 +158,10 @@ def tokenize(text: str) -> Lexed:
             ttype = keyword_type.get(value.lower(), "NAME")
         elif kind == "number":
             ttype = "NUMBER"
+            if not math.isfinite(parse_number(value)[0]):
+                issues.append(LexIssue(line, col, f"number {shown_number(value)} is out of range "
+                                                  f"(numbers must be within ±1.8e308)",
+                                       "number out of range"))
         elif kind == "punct":
             ttype = _PUNCT_TYPE[value]
         elif kind == "comment":
@@ -132,12 +171,14 @@ def tokenize(text: str) -> Lexed:
             ttype = "STRING"
             if len(value) < 2 or not value.endswith('"'):
                 issues.append(LexIssue(line, col, "unterminated string: a '\"' is missing "
-                                                  "before the end of the line"))
+                                                  "before the end of the line",
+                                       "unterminated string"))
                 value += '"'
         elif kind == "wide":
             ascii_twin = _WIDE[value]
             issues.append(LexIssue(line, col, f"full-width {_char_name(value)} is not part of "
-                                              f"the language; write '{ascii_twin}'"))
+                                              f"the language; write '{ascii_twin}'",
+                                   "full-width punctuation"))
             ttype = _PUNCT_TYPE[ascii_twin]
             value = ascii_twin
         else:

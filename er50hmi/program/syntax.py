@@ -14,12 +14,18 @@ The grammar is deliberately generic about argument shapes (any tuple, list,
 name or number after a keyword): counting and typing arguments is left to the
 compiler, which can then say "MoveJ expects 7 values ..., got 6" instead of
 "unexpected ')'".
+
+Cost is linear in the input: a statement is parsed from an iterator over the
+token list, never from a copy of the rest of it, so a 1 MB line of statements
+without ``;`` is as fast as the same statements on their own lines.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import difflib
+import itertools
+from collections.abc import Iterable
 from dataclasses import dataclass
 from functools import cache
 
@@ -163,6 +169,7 @@ class SyntaxIssue:
     col: int
     message: str
     severity: str = "error"
+    kind: str = "syntax error"  # what repeats of it are counted as (for the cap)
 
 
 @dataclass(frozen=True)
@@ -182,7 +189,7 @@ class _TokenListLexer(Lexer):
     def __init__(self, lexer_conf: object) -> None:
         pass
 
-    def lex(self, data: list[Token]):  # type: ignore[override]
+    def lex(self, data: Iterable[Token]):  # type: ignore[override]
         return iter(data)
 
 
@@ -302,11 +309,55 @@ def describe_expected(expected: set[str] | frozenset[str]) -> str:
     return ", ".join(names[:-1]) + " or " + names[-1]
 
 
-def suggest(word: str, choices: list[str]) -> str | None:
+SUGGEST_CUTOFF = 0.6
+# At most this many names are compared per did-you-mean, nearest in length
+# first: a program with 10,000 labels must not cost 10,000 comparisons per typo.
+SUGGEST_MAX_CANDIDATES = 200
+
+
+def suggest(word: str, choices: Iterable[str]) -> str | None:
     """The closest of ``choices`` to ``word`` (case-insensitive), if any is close."""
     lowered = {c.lower(): c for c in choices}
-    found = difflib.get_close_matches(word.lower(), list(lowered), n=1, cutoff=0.6)
+    found = difflib.get_close_matches(word.lower(), list(lowered), n=1, cutoff=SUGGEST_CUTOFF)
     return lowered[found[0]] if found else None
+
+
+class NameIndex:
+    """Did-you-mean over many names (labels, points) in bounded time.
+
+    Names are bucketed by length; a word is compared only with names whose
+    length allows a similarity ratio of at least :data:`SUGGEST_CUTOFF`
+    (ratio = 2·matches / (len(a) + len(b)) <= 2·min / sum), nearest length
+    first, at most :data:`SUGGEST_MAX_CANDIDATES` of them. Answers are cached.
+    """
+
+    def __init__(self, names: Iterable[str]) -> None:
+        self._by_len: dict[int, list[str]] = {}
+        for name in dict.fromkeys(names):
+            self._by_len.setdefault(len(name), []).append(name)
+        self._cache: dict[str, str | None] = {}
+
+    def _lengths(self, n: int) -> Iterable[int]:
+        lo = max(1, int(n * SUGGEST_CUTOFF / (2.0 - SUGGEST_CUTOFF)))
+        hi = int(n * (2.0 - SUGGEST_CUTOFF) / SUGGEST_CUTOFF) + 1
+        for d in range(max(n - lo, hi - n) + 1):
+            for length in ((n,) if d == 0 else (n - d, n + d)):
+                if lo <= length <= hi:
+                    yield length
+
+    def suggest(self, word: str) -> str | None:
+        if word in self._cache:
+            return self._cache[word]
+        picked: list[str] = []
+        for length in self._lengths(len(word)):
+            bucket = self._by_len.get(length)
+            if bucket:
+                picked.extend(bucket[:SUGGEST_MAX_CANDIDATES - len(picked)])
+                if len(picked) >= SUGGEST_MAX_CANDIDATES:
+                    break
+        found = suggest(word, picked) if picked else None
+        self._cache[word] = found
+        return found
 
 
 def unknown_statement_message(word: str) -> str:
@@ -358,12 +409,13 @@ class _ChunkParser:
         self.issues: list[SyntaxIssue] = []
         self.parser = _parser()
 
-    def issue(self, line: int, col: int, message: str, severity: str = "error") -> None:
-        self.issues.append(SyntaxIssue(line, col, message, severity))
+    def issue(self, line: int, col: int, message: str, severity: str = "error",
+              kind: str = "syntax error") -> None:
+        self.issues.append(SyntaxIssue(line, col, message, severity, kind))
 
     def missing_semi(self, last: Token) -> None:
         line, col = _after(last)
-        self.issue(line, col, "missing ';' at the end of the statement")
+        self.issue(line, col, "missing ';' at the end of the statement", kind="missing ';'")
 
     def bad(self, toks: list[Token]) -> None:
         self.items.append(BadStatement(_tok_span(toks[0], toks[-1])))
@@ -373,7 +425,8 @@ class _ChunkParser:
         if not toks:
             if chunk.semi is not None:
                 self.issue(chunk.semi.line, chunk.semi.column,  # type: ignore[arg-type]
-                           "empty statement: a ';' with nothing before it", "warning")
+                           "empty statement: a ';' with nothing before it", "warning",
+                           "empty statement")
             return
         i = 0
         n = len(toks)
@@ -394,7 +447,8 @@ class _ChunkParser:
                 else:
                     msg = (f"a statement starts with a keyword such as MoveJ, MoveL or Wait, "
                            f"not {describe_token(first)}")
-                self.issue(first.line, first.column, msg)  # type: ignore[arg-type]
+                self.issue(first.line, first.column, msg,  # type: ignore[arg-type]
+                           kind="unknown statement")
                 i = self._resume(toks, j + 1, j)
                 continue
             i = self._statement(chunk, toks, j)
@@ -412,7 +466,7 @@ class _ChunkParser:
     def _statement(self, chunk: Chunk, toks: list[Token], j: int) -> int:
         n = len(toks)
         try:
-            item = self.parser.parse(toks[j:])
+            item = self.parser.parse(itertools.islice(toks, j, None))  # type: ignore[arg-type]
         except UnexpectedInput as exc:
             return self._recover(chunk, toks, j, exc)
         self._add(item, chunk.semi)
@@ -456,7 +510,7 @@ class _ChunkParser:
         if "$END" in expected and k > j and (
                 new_line or (_starts_statement(toks, k) and k - j > 1)):
             try:
-                item = self.parser.parse(toks[j:k])
+                item = self.parser.parse(itertools.islice(toks, j, k))  # type: ignore[arg-type]
             except UnexpectedInput:
                 item = None
             if item is not None:

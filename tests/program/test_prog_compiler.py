@@ -219,9 +219,16 @@ def test_internal_errors_become_diagnostics(robot: Robot, monkeypatch: pytest.Mo
         raise RuntimeError("bug")
 
     monkeypatch.setattr(comp._Compiler, "_do_wait", boom)
-    result = compile_program("Wait 1;", file="x.txt", robot=robot)
+    result = compile_program("MoveJ joints (0, 0, 0, 0, 0, 0), 10;\n  Wait 1;\nJump nowhere;\n",
+                             file="x.txt", robot=robot)
     assert not result.ok
-    assert result.diagnostics[0].message.startswith("internal compiler error: RuntimeError: bug")
+    internal = [d for d in result.diagnostics if "internal compiler error" in d.message]
+    assert len(internal) == 1
+    # At the statement being compiled, naming it, and not hiding the rest of the file.
+    assert (internal[0].line, internal[0].col) == (2, 3)
+    assert "the Wait statement at x.txt:2:3: RuntimeError: bug" in internal[0].message
+    assert any(d.message == "undefined label 'nowhere'" and d.line == 3
+               for d in result.diagnostics)
 
 
 def test_case_folders_exist() -> None:

@@ -15,6 +15,7 @@ from hypothesis import strategies as st
 from er50hmi.kinematics import Robot, load_robot
 from er50hmi.paths import example_programs_dir
 from er50hmi.program import compile_program
+from er50hmi.program.lexer import split_lines
 from er50hmi.program.syntax import parse
 
 ROBOT: Robot = load_robot()
@@ -29,18 +30,19 @@ TOKENS = [
     "joints", "tool", "MoveX", "P0", "P1", "A", "点1", "loop", "flange", "(", ")", "[", "]",
     ",", ";", ":", "=", '"flange"', '"x', "0", "1", "-5", "100", "2.5", ".5", "1e3", "30 %",
     "50 mm/s", "2 s", "500 ms", "825.1916", "-577.8053", "992.966", "-160", "120", "145",
-    "// c", "# c", "\n", "\r\n", " ", "\t", "；", "，", "@", "\ufeff", "\x00",
+    "// c", "# c", "\n", "\r\n", "\r", " ", "\t", "1e999", "-1e400", "1e300", "；", "，", "@", "\ufeff", "\x00",
 ]
 
 
 def _check(source: str) -> None:
     result = compile_program(source, file="prop.txt", robot=ROBOT)
-    n_lines = source.count("\n") + 1
+    # Lines end at \n, \r\n or a lone \r, as in an editor; a BOM is not a column.
+    lines = split_lines(source.removeprefix("\ufeff"))
     assert result.ok == (result.program is not None)
     for d in result.diagnostics:
         assert "internal compiler error" not in d.message, d.render()
-        assert 1 <= d.line <= n_lines, d.render()
-        assert d.col >= 1
+        assert 1 <= d.line <= len(lines), d.render()
+        assert 1 <= d.col <= len(lines[d.line - 1]) + 1, d.render()
         d.render()
 
 

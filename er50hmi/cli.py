@@ -5,6 +5,13 @@ programs), ``run`` (run a program on the simulated cell), ``programs`` (the
 programs folder) and ``points`` (teach points of a program file). Each command's
 module is imported only when that command runs, so a headless command never
 loads Qt.
+
+Owns what a user of the command line meets: the argument grammar (negative
+numbers are values, counts are checked with a message saying what is needed,
+``--robot`` and ``--dir`` work before and after the command), loading the
+robot file once for every command, and the way a command ends: an exit code
+and at most one line on stderr, never a traceback (a closed pipe ends quietly
+with 141, Ctrl-C with 130, an unexpected error with one line and 70).
 """
 
 from __future__ import annotations
@@ -12,12 +19,37 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
+import re
 import sys
 from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+if TYPE_CHECKING:
+    from er50hmi.kinematics import Robot
+
 EXIT_USAGE = 2
+EXIT_INTERNAL = 70      # BSD sysexits EX_SOFTWARE
+EXIT_INTERRUPTED = 130  # 128 + SIGINT, what a shell reports for Ctrl-C
+EXIT_BROKEN_PIPE = 141  # 128 + SIGPIPE, what a shell reports for a closed pipe
+DEBUG_ENV = "ER50HMI_DEBUG"
+
+JOINTS = "joint values (J1..J6)"
+POSE = "pose values (X Y Z A B C)"
+# argparse takes any "-<digit>..." it cannot read as its own narrow integer/decimal
+# pattern for an option: "-1e1" and "-inf" would be "unrecognized arguments".
+_NEGATIVE_NUMBER = re.compile(
+    r"^-(?:(?:\d+\.?\d*|\.\d+)(?:e[+-]?\d+)?|inf|infinity|nan)$", re.IGNORECASE)
+
+
+class _Parser(argparse.ArgumentParser):
+    """An ArgumentParser that reads every negative number as a value, never as an option."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = _NEGATIVE_NUMBER
 
 
 def _finite(text: str) -> float:
@@ -30,45 +62,25 @@ def _finite(text: str) -> float:
     return value
 
 
-def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
-        prog="er50hmi",
-        description="HMI and motion controller for the EFORT ER50 robot. "
-                    "Without a command: start the HMI on the simulated cell.",
-    )
-    p.add_argument("--robot", metavar="FILE", help="robot file (default: the shipped ER50)")
-    sub = p.add_subparsers(dest="command", metavar="COMMAND")
+def _exactly(count: int, what: str) -> type[argparse.Action]:
+    """An action that takes any number of values and says what is needed if it is wrong."""
 
-    kin = sub.add_parser("kin", help="forward / inverse kinematics")
-    ksub = kin.add_subparsers(dest="kin_command", metavar="fk|ik", required=True)
-    fk = ksub.add_parser("fk", help="joints (deg) -> flange pose")
-    fk.add_argument("joints", nargs=6, type=_finite, metavar="J", help="J1 .. J6 in degrees")
-    fk.add_argument("--json", action="store_true", help="machine-readable output")
-    ik = ksub.add_parser("ik", help="flange pose -> joints (deg)")
-    ik.add_argument("pose", nargs=6, type=_finite, metavar="P",
-                    help="X Y Z (mm) A B C (deg, the robot file's Euler convention)")
-    ik.add_argument("--near", nargs=6, type=_finite, metavar="J",
-                    help="previous joints for the least-change pick (default: home)")
-    ik.add_argument("--all", action="store_true", help="list every solution")
-    ik.add_argument("--json", action="store_true", help="machine-readable output")
+    class Exactly(argparse.Action):
+        def __call__(self, parser: argparse.ArgumentParser, namespace: argparse.Namespace,
+                     values: Any, option_string: str | None = None) -> None:
+            got = len(values)
+            if got != count:
+                where = f"{option_string}: " if option_string else ""
+                parser.error(f"{where}{count} {what} needed, got {got}")
+            setattr(namespace, self.dest, list(values))
 
-    chk = sub.add_parser("check", help="compile program files and print diagnostics")
-    chk.add_argument("files", nargs="+", metavar="FILE", help="program .txt files")
+    return Exactly
 
-    run = sub.add_parser("run", help="run a program on the simulated cell (AUTOMATIC)")
-    run.add_argument("file", metavar="FILE", help="program .txt file")
-    run.add_argument("--fast", action="store_true",
-                     help="simulated time, as fast as the CPU allows (same code path)")
-    run.add_argument("--record", metavar="CSV", help="record every cycle to this CSV file")
-    run.add_argument("--report", metavar="MD", help="write the accuracy report (Markdown)")
-    run.add_argument("--plot", metavar="PNG", help="write a 3D plot of the TCP path")
-    run.add_argument("--period-ms", type=_period, default=2.0, metavar="MS",
-                     help="cycle period, 1..8 ms (default 2)")
 
-    from er50hmi.program.cli_files import add_parsers
-
-    add_parsers(sub, _finite)
-    return p
+def _numbers(p: argparse.ArgumentParser, *flags: str, what: str, metavar: str, help: str,
+             **kwargs: Any) -> None:
+    p.add_argument(*flags, nargs="*", type=_finite, action=_exactly(6, what), metavar=metavar,
+                   help=help, **kwargs)
 
 
 def _period(text: str) -> float:
@@ -78,19 +90,143 @@ def _period(text: str) -> float:
     return value
 
 
+def _option_parents() -> tuple[argparse.ArgumentParser, argparse.ArgumentParser]:
+    """``--robot`` and ``--dir`` as accepted after a command.
+
+    SUPPRESS keeps a command's unset option from overwriting the value given
+    before the command (argparse copies a sub-parser's defaults over it).
+    """
+    robot = _Parser(add_help=False)
+    robot.add_argument("--robot", metavar="FILE", default=argparse.SUPPRESS,
+                       help="robot file (default: the shipped ER50)")
+    folder = _Parser(add_help=False)
+    folder.add_argument("--dir", metavar="FOLDER", default=argparse.SUPPRESS,
+                        help="programs folder (default: the user's data folder)")
+    return robot, folder
+
+
+def _parser() -> argparse.ArgumentParser:
+    from er50hmi.program.cli_files import PROGRAM_RULE
+    from er50hmi.program.files import default_programs_dir
+
+    p = _Parser(
+        prog="er50hmi",
+        description="HMI and motion controller for the EFORT ER50 robot. "
+                    "Without a command: start the HMI on the simulated cell.",
+        epilog="--robot and --dir may also be given after the command. Exit codes: 0 done, "
+               "1 the command failed (the reason is printed), 2 bad arguments, "
+               "130 interrupted (Ctrl-C).",
+    )
+    p.add_argument("--robot", metavar="FILE", default=None,
+                   help="robot file for every command (default: the shipped ER50)")
+    p.add_argument("--dir", metavar="FOLDER", default=None,
+                   help=f"programs folder (default: {default_programs_dir()})")
+    robot, folder = _option_parents()
+    sub = p.add_subparsers(dest="command", metavar="COMMAND")
+
+    kin = sub.add_parser("kin", help="forward / inverse kinematics", parents=[robot])
+    ksub = kin.add_subparsers(dest="kin_command", metavar="fk|ik", required=True)
+    fk = ksub.add_parser("fk", help="joints (deg) -> flange pose", parents=[robot],
+                         usage="%(prog)s [-h] [--json] [--robot FILE] J1 J2 J3 J4 J5 J6")
+    _numbers(fk, "joints", what=JOINTS, metavar="J1..J6",
+             help="the six joint angles in degrees (negative values are fine: -10)")
+    fk.add_argument("--json", action="store_true", help="machine-readable output")
+    ik = ksub.add_parser("ik", help="flange pose -> joints (deg)", parents=[robot],
+                         usage="%(prog)s [-h] [--near J1..J6] [--all] [--json] "
+                               "[--robot FILE] X Y Z A B C")
+    _numbers(ik, "pose", what=POSE, metavar="X..C",
+             help="X Y Z (mm) A B C (deg, the robot file's Euler convention)")
+    _numbers(ik, "--near", what=JOINTS, metavar="J1..J6",
+             help="six previous joint values for the least-change pick (default: home)")
+    ik.add_argument("--all", action="store_true", help="list every solution")
+    ik.add_argument("--json", action="store_true", help="machine-readable output")
+
+    chk = sub.add_parser("check", help="compile program files and print diagnostics",
+                         parents=[robot, folder],
+                         description="Compile program files against the robot file (its "
+                                     "joint ranges and limits) and print file:line:col "
+                                     "diagnostics; exit 1 when any file has an error.")
+    chk.add_argument("files", nargs="+", metavar="FILE", help=f"program: {PROGRAM_RULE}")
+
+    run = sub.add_parser(
+        "run", help="run a program on the simulated cell (AUTOMATIC, real time by default)",
+        parents=[robot, folder],
+        description="Run a program on the simulated cell in AUTOMATIC mode. Real time is "
+                    "the default: the robot takes as long as the real one would. --fast "
+                    "runs on simulated time, as fast as the CPU allows, through the same "
+                    "worker code path. A MoveL or MoveC whose start is not where the robot "
+                    "stands is approached first with a slow MoveJ, announced before it "
+                    "moves. Output files are checked before anything moves.")
+    run.add_argument("file", metavar="FILE", help=f"program: {PROGRAM_RULE}")
+    run.add_argument("--fast", action="store_true",
+                     help="simulated time, as fast as the CPU allows (default: real time)")
+    run.add_argument("--record", metavar="CSV", help="record every cycle to this CSV file")
+    run.add_argument("--report", metavar="MD", help="write the accuracy report (Markdown)")
+    run.add_argument("--plot", metavar="IMAGE",
+                     help="write a 3D plot of the TCP path (.png, .pdf, .svg, ...)")
+    run.add_argument("--period-ms", type=_period, default=2.0, metavar="MS",
+                     help="cycle period, 1..8 ms (default 2)")
+
+    _programs_parsers(sub, folder)
+    _points_parsers(sub, robot, folder, PROGRAM_RULE)
+    return p
+
+
+def _programs_parsers(sub: Any, folder: argparse.ArgumentParser) -> None:
+    prog = sub.add_parser("programs", parents=[folder],
+                          help="the programs folder: list, new, show, copy, rename, delete")
+    psub = prog.add_subparsers(dest="programs_command", required=True,
+                               metavar="list|new|show|copy|rename|delete")
+    psub.add_parser("list", help="list the programs", parents=[folder])
+    p = psub.add_parser("new", help="create an empty program", parents=[folder])
+    p.add_argument("name")
+    p = psub.add_parser("show", help="print a program", parents=[folder])
+    p.add_argument("name")
+    p = psub.add_parser("copy", help="save a program under another name", parents=[folder])
+    p.add_argument("name")
+    p.add_argument("new_name")
+    p = psub.add_parser("rename", help="rename a program", parents=[folder])
+    p.add_argument("name")
+    p.add_argument("new_name")
+    p = psub.add_parser("delete", help="delete a program", parents=[folder])
+    p.add_argument("name")
+
+
+def _points_parsers(sub: Any, robot: argparse.ArgumentParser, folder: argparse.ArgumentParser,
+                    rule: str) -> None:
+    both = [robot, folder]
+    pts = sub.add_parser("points", parents=both,
+                         help="teach points of a program: list, add, update, rename, delete",
+                         description=f"Teach points of a program. FILE is {rule}, so "
+                                     "'programs new cell1' then 'points cell1 list' works.")
+    pts.add_argument("file", metavar="FILE", help=f"program: {rule}")
+    tsub = pts.add_subparsers(dest="points_command", required=True,
+                              metavar="list|add|update|rename|delete")
+    tsub.add_parser("list", help="list the points", parents=both)
+    p = tsub.add_parser("add", help="teach a point from joints (pose by forward kinematics)",
+                        parents=both, usage="%(prog)s [-h] [--name NAME] --joints J1..J6")
+    p.add_argument("--name", help="point name (default: the next free P<n>)")
+    _numbers(p, "--joints", what=JOINTS, metavar="J1..J6", required=True,
+             help="the six joint angles in degrees")
+    p = tsub.add_parser("update", help="re-teach a point from joints", parents=both,
+                        usage="%(prog)s [-h] name --joints J1..J6")
+    p.add_argument("name")
+    _numbers(p, "--joints", what=JOINTS, metavar="J1..J6", required=True,
+             help="the six joint angles in degrees")
+    p = tsub.add_parser("rename", help="rename a point and its uses", parents=both)
+    p.add_argument("name")
+    p.add_argument("new_name")
+    p = tsub.add_parser("delete", help="delete a point (refused while it is used)",
+                        parents=both)
+    p.add_argument("name")
+
+
 def _fmt(values: Sequence[float], digits: int = 4) -> str:
     # round() then + 0.0 keeps "-0.000" out of the readout
     return " ".join(f"{round(float(v), digits) + 0.0:.{digits}f}" for v in values)
 
 
-def _cmd_kin(args: argparse.Namespace) -> int:
-    from er50hmi.kinematics import RobotFileError, load_robot
-
-    try:
-        robot = load_robot(args.robot)
-    except RobotFileError as exc:
-        print(f"er50hmi: {exc}", file=sys.stderr)
-        return 1
+def _cmd_kin(args: argparse.Namespace, robot: Robot) -> int:
     if args.kin_command == "fk":
         viol = robot.violations(args.joints)
         pose = robot.forward_pose(args.joints)
@@ -136,46 +272,136 @@ def _cmd_kin(args: argparse.Namespace) -> int:
     return 0 if res.ok else 1
 
 
-def _demo() -> int:
-    """Shown by ``er50hmi`` until the HMI is available: help and a kinematics demo."""
-    from er50hmi.kinematics import load_robot
+def _cmd_check(args: argparse.Namespace, robot: Robot | None) -> int:
+    from er50hmi.program import check_files
+    from er50hmi.program.cli_files import locate_program
+    from er50hmi.program.files import ProgramFileError
 
-    _parser().print_help()
-    robot = load_robot()
+    paths: list[str] = []
+    for name in args.files:
+        try:
+            paths.append(str(locate_program(name, args.dir)))
+        except ProgramFileError:
+            paths.append(name)  # check reports it as unreadable, at the name given
+    return check_files(paths, robot=robot)
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from er50hmi.program.cli_files import locate_program
+    from er50hmi.program.files import ProgramFileError
+    from er50hmi.report.run import run_program
+
+    try:
+        path = locate_program(args.file, args.dir)
+    except ProgramFileError as exc:
+        print(f"er50hmi run: {exc}", file=sys.stderr)
+        return 1
+    return run_program(str(path), fast=args.fast, record=args.record,
+                       report_md=args.report, plot_png=args.plot,
+                       robot_file=args.robot, period_s=args.period_ms / 1000.0).exit_code
+
+
+def _demo(parser: argparse.ArgumentParser, robot: Robot) -> int:
+    """Shown by ``er50hmi`` until the HMI is available: help and a kinematics demo."""
+    parser.print_help()
     q = [0.0, 0.0, 0.0, 0.0, 30.0, 0.0]
     pose = robot.forward_pose(q)
     res = robot.inverse(robot.forward(q), near=q)
-    print("\nKinematics demo (ER50):")
+    print(f"\nKinematics demo ({robot.model.name}):")
     print(f"  FK {_fmt(q, 1)} deg -> x y z = {_fmt(pose[:3], 3)} mm, "
           f"a b c = {_fmt(pose[3:], 3)} deg")
     print(f"  IK back (least change) -> {_fmt(res.q_deg if res.q_deg is not None else [], 3)}")
     return 0
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    args = _parser().parse_args(argv)
-    np.set_printoptions(suppress=True)
-    if args.command == "kin":
-        return _cmd_kin(args)
-    if args.command == "check":
-        from er50hmi.program import check_files
+def _load_robot(path: str | None) -> Robot | None:
+    """The robot file every command uses; None (and the reason printed) if it is bad."""
+    from er50hmi.kinematics import RobotFileError, load_robot
 
-        return check_files(args.files)
-    if args.command == "programs":
+    try:
+        return load_robot(path)
+    except RobotFileError as exc:
+        print(f"er50hmi: {exc}", file=sys.stderr)
+        return None
+
+
+def _dispatch(argv: Sequence[str] | None) -> int:
+    parser = _parser()
+    args = parser.parse_args(argv)
+    np.set_printoptions(suppress=True)
+    command = args.command
+    robot: Robot | None = None
+    # A --robot given is always loaded, so a bad file is reported whatever the command;
+    # without one, only the commands that compute with the robot load the shipped file.
+    needs_robot = command in (None, "kin") or (
+        command == "points" and args.points_command in ("add", "update"))
+    if args.robot is not None or needs_robot:
+        robot = _load_robot(args.robot)
+        if robot is None:
+            return 1
+    if command == "kin":
+        assert robot is not None
+        return _cmd_kin(args, robot)
+    if command == "check":
+        return _cmd_check(args, robot)
+    if command == "programs":
         from er50hmi.program.cli_files import programs_main
 
         return programs_main(args)
-    if args.command == "points":
+    if command == "points":
         from er50hmi.program.cli_files import points_main
 
-        return points_main(args, robot_file=args.robot)
-    if args.command == "run":
-        from er50hmi.report.run import run_program
+        return points_main(args, robot=robot)
+    if command == "run":
+        return _cmd_run(args)
+    assert robot is not None
+    return _demo(parser, robot)
 
-        return run_program(args.file, fast=args.fast, record=args.record,
-                           report_md=args.report, plot_png=args.plot,
-                           robot_file=args.robot, period_s=args.period_ms / 1000.0).exit_code
-    return _demo()
+
+def _silence_stdout() -> None:
+    """Point stdout at devnull so the interpreter's final flush cannot fail again."""
+    try:
+        fd = sys.stdout.fileno()
+    except (AttributeError, OSError, ValueError):
+        return  # not a real file (captured by a test): nothing is flushed at exit
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, fd)
+    finally:
+        os.close(devnull)
+
+
+def _flush_stdout() -> None:
+    try:
+        sys.stdout.flush()
+    except BrokenPipeError:
+        _silence_stdout()
+        raise
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; returns the exit code (argparse raises SystemExit itself)."""
+    try:
+        try:
+            code = _dispatch(argv)
+        except SystemExit:  # --help, usage errors: flush what argparse printed first
+            _flush_stdout()
+            raise
+        _flush_stdout()
+        return code
+    except BrokenPipeError:
+        # The reader went away (``| head``): nothing left to say to anyone.
+        _silence_stdout()
+        return EXIT_BROKEN_PIPE
+    except KeyboardInterrupt:
+        print("er50hmi: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except Exception as exc:  # the last resort: every known failure is handled where it arises
+        if os.environ.get(DEBUG_ENV):
+            raise
+        print(f"er50hmi: internal error: {type(exc).__name__}: {exc} "
+              f"(set {DEBUG_ENV}=1 to see where)", file=sys.stderr)
+        return EXIT_INTERNAL
 
 
 if __name__ == "__main__":

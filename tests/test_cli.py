@@ -91,7 +91,8 @@ def test_run_refuses_a_program_with_errors_and_moves_nothing(tmp_path: Path) -> 
     bad.write_text("MoveL [P0, P1];\n", encoding="utf-8")
     res = _run("run", str(bad), "--fast")
     assert res.returncode == 1
-    assert "nothing was moved" in res.stdout
+    assert "nothing was moved" in res.stderr
+    assert "running" not in res.stdout
 
 
 def test_reference_experiment_meets_its_targets(tmp_path: Path) -> None:

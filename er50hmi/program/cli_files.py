@@ -1,6 +1,11 @@
 """``er50hmi programs ...`` and ``er50hmi points ...``: the program folder and
 teach points from the command line (the same store and teach functions the HMI
-uses).
+uses), and the one rule every command uses to find a program file.
+
+Finding a program (:func:`locate_program`): a path that exists as given wins;
+otherwise the name is looked up in the programs folder (``--dir``, default the
+user's data folder), ``.txt`` added when missing. So ``programs new cell1``
+followed by ``points cell1 ...`` (or ``cell1.txt``) works from any folder.
 
 Every change goes through :class:`ProgramStore`'s atomic save with the opened
 file's fingerprint, so a file changed on disk meanwhile is never overwritten.
@@ -11,11 +16,14 @@ the pose is their forward kinematics with the robot file's default tool.
 from __future__ import annotations
 
 import argparse
+import os
+import stat
 import sys
 from pathlib import Path
 from typing import TextIO
 
-from er50hmi.program.files import ProgramFileError, ProgramStore
+from er50hmi.kinematics import Robot
+from er50hmi.program.files import ProgramFileError, ProgramStore, default_programs_dir
 from er50hmi.program.teach import (
     TeachError,
     add_point,
@@ -25,46 +33,48 @@ from er50hmi.program.teach import (
     update_point,
 )
 
+PROGRAM_RULE = ("a path that exists as given, else a name in the programs folder "
+                "(--dir; .txt added when missing)")
 
-def add_parsers(sub: argparse._SubParsersAction, number: type) -> None:  # type: ignore[type-arg]
-    """Add the ``programs`` and ``points`` sub-commands to the CLI parser."""
-    prog = sub.add_parser("programs", help="the programs folder: list, new, show, "
-                                           "copy, rename, delete")
-    prog.add_argument("--dir", metavar="FOLDER",
-                      help="programs folder (default: the user's data folder)")
-    psub = prog.add_subparsers(dest="programs_command", required=True,
-                               metavar="list|new|show|copy|rename|delete")
-    psub.add_parser("list", help="list the programs")
-    p = psub.add_parser("new", help="create an empty program")
-    p.add_argument("name")
-    p = psub.add_parser("show", help="print a program")
-    p.add_argument("name")
-    p = psub.add_parser("copy", help="save a program under another name")
-    p.add_argument("name")
-    p.add_argument("new_name")
-    p = psub.add_parser("rename", help="rename a program")
-    p.add_argument("name")
-    p.add_argument("new_name")
-    p = psub.add_parser("delete", help="delete a program")
-    p.add_argument("name")
 
-    pts = sub.add_parser("points", help="teach points of a program file: list, add, "
-                                        "update, rename, delete")
-    pts.add_argument("file", metavar="FILE", help="program .txt file")
-    tsub = pts.add_subparsers(dest="points_command", required=True,
-                              metavar="list|add|update|rename|delete")
-    tsub.add_parser("list", help="list the points")
-    p = tsub.add_parser("add", help="teach a point from joints (pose by forward kinematics)")
-    p.add_argument("--name", help="point name (default: the next free P<n>)")
-    p.add_argument("--joints", nargs=6, type=number, required=True, metavar="J")
-    p = tsub.add_parser("update", help="re-teach a point from joints")
-    p.add_argument("name")
-    p.add_argument("--joints", nargs=6, type=number, required=True, metavar="J")
-    p = tsub.add_parser("rename", help="rename a point and its uses")
-    p.add_argument("name")
-    p.add_argument("new_name")
-    p = tsub.add_parser("delete", help="delete a point (refused while it is used)")
-    p.add_argument("name")
+def programs_folder(folder: str | os.PathLike[str] | None) -> Path:
+    """The programs folder ``--dir`` names, or the default one."""
+    return Path(folder) if folder is not None else default_programs_dir()
+
+
+def locate_program(name: str, folder: str | os.PathLike[str] | None = None) -> Path:
+    """The program file ``name`` means: a path that exists as given, else FOLDER/name(.txt).
+
+    Only looks; never creates the folder. Raises :class:`ProgramFileError`
+    naming both places when neither exists.
+    """
+    given = Path(name)
+    # lexists: a dangling link or a symlink loop "exists" and is then reported as
+    # unreadable by whoever opens it, rather than silently looked up elsewhere.
+    if name and os.path.lexists(given):
+        return given
+    base = programs_folder(folder)
+    seps = {"/", os.sep} | ({os.altsep} if os.altsep else set())
+    if not name.strip() or any(s in name for s in seps) or name in (".", ".."):
+        raise ProgramFileError(f"{name or repr(name)}: no such file", name)
+    fname = name if name.lower().endswith(".txt") else name + ".txt"
+    candidate = base / fname
+    if os.path.lexists(candidate):
+        return candidate
+    raise ProgramFileError(f"no program '{name}': no such file here, and no {fname} in the "
+                           f"programs folder {base}", name)
+
+
+def _regular_file(path: Path) -> None:
+    """Refuse what a program store cannot open as a program (loops, folders, FIFOs)."""
+    try:
+        st = path.stat()
+    except OSError as exc:
+        raise ProgramFileError(f"{path}: cannot read: {exc.strerror or exc}", str(path)) from None
+    if stat.S_ISDIR(st.st_mode):
+        raise ProgramFileError(f"{path}: is a folder, not a program file", str(path))
+    if not stat.S_ISREG(st.st_mode):
+        raise ProgramFileError(f"{path}: not a regular file", str(path))
 
 
 def programs_main(args: argparse.Namespace, out: TextIO | None = None) -> int:
@@ -73,8 +83,11 @@ def programs_main(args: argparse.Namespace, out: TextIO | None = None) -> int:
         store = ProgramStore(args.dir)
         cmd = args.programs_command
         if cmd == "list":
-            for name in store.list():
+            names = store.list()
+            for name in names:
                 print(name, file=stream)
+            if not names:
+                print(f"no programs in {store.folder}", file=stream)
         elif cmd == "new":
             opened = store.new(args.name)
             print(f"created {opened.path}", file=stream)
@@ -94,27 +107,33 @@ def programs_main(args: argparse.Namespace, out: TextIO | None = None) -> int:
     return 0
 
 
-def points_main(args: argparse.Namespace, robot_file: str | None = None,
+def points_main(args: argparse.Namespace, robot: Robot | None = None,
                 out: TextIO | None = None) -> int:
+    """``points FILE list|add|update|rename|delete``; ``robot`` teaches (default: the ER50)."""
     stream = out if out is not None else sys.stdout
-    path = Path(args.file)
     try:
+        path = locate_program(args.file, getattr(args, "dir", None))
+        _regular_file(path)
         store = ProgramStore(path.parent, seed_examples=False)
         opened = store.open(path.name)
         text = opened.text
         cmd = args.points_command
         if cmd == "list":
-            for pt in list_points(text):
+            points = list_points(text)
+            for pt in points:
                 joints = ("" if pt.joints is None else
                           "  joints " + " ".join(f"{v:.4f}" for v in pt.joints))
                 print(f"{pt.name:>8} (line {pt.line}): pose "
                       + " ".join(f"{v:.4f}" for v in pt.pose) + joints
                       + (f"  tool {pt.tool}" if pt.tool else ""), file=stream)
+            if not points:
+                print(f"no points in {path}", file=stream)
             return 0
         if cmd in ("add", "update"):
-            from er50hmi.kinematics import load_robot
+            if robot is None:
+                from er50hmi.kinematics import load_robot
 
-            robot = load_robot(robot_file)
+                robot = load_robot()
             viol = robot.violations(args.joints)
             if viol:
                 print(f"er50hmi points: {viol[0].describe()}", file=sys.stderr)

@@ -10,8 +10,9 @@ Decisions (docs/language.md, "3a. Running a program"):
 
 - A MoveL / MoveC whose start is not where the robot stands is *approached*
   first with a MoveJ to the statement's taught start joints (at
-  ``APPROACH_SPEED_PERCENT``), announced as an event; the straight or circular
-  move itself always starts from its taught start.
+  ``APPROACH_SPEED_PERCENT``), announced through ``on_notice`` (and as the
+  status message) before it moves; the straight or circular move itself always
+  starts from its taught start.
 - Pause stops on the path and Resume continues along it. Stop ends the motion
   on the path; a later Run resumes the interrupted statement *on its path*
   (the rest of the line, the rest of the arc through a point of the remaining
@@ -126,13 +127,17 @@ class Executor:
 
     def __init__(self, cell: Cell, program: Program,
                  on_change: Callable[[ExecutorStatus], None] | None = None,
-                 on_step: Callable[[int, int], None] | None = None) -> None:
+                 on_step: Callable[[int, int], None] | None = None,
+                 on_notice: Callable[[int, str], None] | None = None) -> None:
         """``on_change(status)`` after every state change; ``on_step(index, line)``
-        from the executor thread as each statement starts (keep both short)."""
+        from the executor thread as each statement starts; ``on_notice(line, text)``
+        before a motion the program does not spell out (the approach MoveJ). All
+        three run on the executor thread: keep them short."""
         self.cell = cell
         self.program = program
         self.on_change = on_change
         self.on_step = on_step
+        self.on_notice = on_notice
         self._lock = threading.RLock()
         self._state = RunState.IDLE
         self._pc = 0
@@ -326,10 +331,14 @@ class Executor:
         q_now = self.cell.status().cmd_joints_deg
         gap = max(abs(a - b) for a, b in zip(q_now, step.q_start_deg, strict=True))
         if gap > AT_START_JOINT_DEG:
-            start = step.start_name or "the start"
-            note = (f"line {step.line}: approaching {start} with MoveJ "
-                    f"({APPROACH_SPEED_PERCENT:g} %) before {type(step).__name__}")
+            start = step.start_name or "its taught start"
+            kind = type(step).__name__
+            note = (f"line {step.line}: the {kind} starts at {start}, {gap:.3f} deg (largest "
+                    f"joint) from where the robot stands: approaching {start} first with "
+                    f"MoveJ at {APPROACH_SPEED_PERCENT:g} %")
             self._message = note
+            if self.on_notice is not None:
+                self.on_notice(step.line, note)
             # A negative tag marks the approach in the recording (docs/recording.md).
             ok, why = self._motion(mc.MoveJ(joints_deg=tuple(step.q_start_deg),
                                             speed_percent=APPROACH_SPEED_PERCENT,

@@ -1,14 +1,19 @@
 """``er50hmi run``: run a program headless on the simulated cell, record, report.
 
-Owns the headless run: compile, start a cell (AUTOMATIC; in real time, or on
+Owns the headless run: check that every output file can be written (before
+anything moves), compile, start a cell (AUTOMATIC; in real time, or on
 simulated time with ``fast``: the same worker code path), power on, run the
-program with the executor while printing progress, let the robot settle,
-then write the recording, the Markdown accuracy report and the 3D plot.
+program with the executor while printing progress (the approach MoveJ it adds
+is announced before it moves), let the robot settle, then write the
+recording, the Markdown accuracy report and the 3D plot, and print the
+accuracy lines under their headings.
 """
 
 from __future__ import annotations
 
 import contextlib
+import os
+import stat
 import sys
 import tempfile
 import time
@@ -47,30 +52,39 @@ def run_program(path: str, *, fast: bool = False, record: str | None = None,
     def say(text: str) -> None:
         print(text, file=stream, flush=True)
 
+    def fail(text: str) -> None:
+        # Why the run failed goes to stderr, like every command's error line.
+        print(text, file=stream if out is not None else sys.stderr, flush=True)
+
     try:
         data = Path(path).read_bytes()
         text, _ = decode_program(data, path)
     except OSError as exc:
-        say(f"er50hmi run: cannot read {path}: {exc.strerror or exc}")
+        fail(f"er50hmi run: cannot read {path}: {exc.strerror or exc}")
         return RunResult(1, 0.0, 0.0, None, "unreadable")
     except ProgramFileError as exc:
-        say(f"er50hmi run: {exc}")
+        fail(f"er50hmi run: {exc}")
         return RunResult(1, 0.0, 0.0, None, "not UTF-8")
-    from er50hmi.kinematics import load_robot
+    problem = output_problem(path, {"--record": record, "--report": report_md,
+                                    "--plot": plot_png})
+    if problem is not None:
+        fail(f"er50hmi run: {problem}; nothing was moved")
+        return RunResult(2, 0.0, 0.0, None, "bad output path")
+    from er50hmi.kinematics import RobotFileError, load_robot
 
-    robot = load_robot(robot_file)
+    try:
+        robot = load_robot(robot_file)
+    except RobotFileError as exc:
+        fail(f"er50hmi run: {exc}; nothing was moved")
+        return RunResult(1, 0.0, 0.0, None, "bad robot file")
     result = compile_program(text, file=path, robot=robot)
     for d in result.diagnostics:
         if d.severity is Severity.ERROR or d.severity is Severity.WARNING:
             say(d.render())
     if not result.ok or result.program is None:
-        say(f"er50hmi run: {path} has {len(result.errors)} error(s); nothing was moved")
+        fail(f"er50hmi run: {path} has {len(result.errors)} error(s); nothing was moved")
         return RunResult(1, time.perf_counter() - t_wall, 0.0, None, "compile errors")
     program = result.program
-    for folder_of in (record, report_md, plot_png):
-        if folder_of is not None and not Path(folder_of).resolve().parent.is_dir():
-            say(f"er50hmi run: folder of {folder_of} does not exist; nothing was moved")
-            return RunResult(2, 0.0, 0.0, None, "bad output path")
     need_rows = bool(report_md or plot_png)
     tmp: tempfile.TemporaryDirectory[str] | None = None
     csv_path = record
@@ -85,12 +99,12 @@ def run_program(path: str, *, fast: bool = False, record: str | None = None,
               robot_file=robot_file, period_s=period_s) as cell:
         r = cell.call(mc.Power(on=True), 10.0)
         if r.kind is not ReplyKind.DONE:
-            say(f"er50hmi run: power on failed: {r.reason}")
+            fail(f"er50hmi run: power on failed: {r.reason}")
             return RunResult(1, time.perf_counter() - t_wall, 0.0, None, r.reason)
         if csv_path is not None:
             r = cell.call(mc.StartRecording(path=csv_path), 10.0)
             if r.kind is not ReplyKind.DONE:
-                say(f"er50hmi run: {r.reason}")
+                fail(f"er50hmi run: {r.reason}")
                 return RunResult(2, time.perf_counter() - t_wall, 0.0, None, r.reason)
         lines = text.splitlines()
         t0 = cell.status().t_s
@@ -99,20 +113,23 @@ def run_program(path: str, *, fast: bool = False, record: str | None = None,
             src = lines[line - 1].strip() if 0 < line <= len(lines) else ""
             say(f"  t={cell.status().t_s - t0:9.3f} s  line {line}: {src}")
 
-        ex = Executor(cell, program, on_step=on_step)
+        def on_notice(_line: int, note: str) -> None:
+            say(f"  t={cell.status().t_s - t0:9.3f} s  approach MoveJ added: {note}")
+
+        ex = Executor(cell, program, on_step=on_step, on_notice=on_notice)
         ex.run()
         try:
             while ex.state in (RunState.RUNNING, RunState.STEPPING):
                 ex.wait(0.05)
         except KeyboardInterrupt:
-            say("interrupted: stopping the robot on its path")
             with contextlib.suppress(Exception):
                 ex.stop()
             ex.wait(30.0)
+            fail("er50hmi run: interrupted: the robot was stopped on its path")
             code = 130
         st = ex.status()
         if st.state is RunState.ERROR:
-            say(f"er50hmi run: program stopped with an error at {st.message}")
+            fail(f"er50hmi run: program stopped with an error at {st.message}")
             code, message = 1, st.message
         cell.call(mc.Dwell(seconds=SETTLE_S), 30.0)  # let the servos settle for the report
         robot_s = cell.status().t_s - t0
@@ -123,25 +140,118 @@ def run_program(path: str, *, fast: bool = False, record: str | None = None,
             cell.call(mc.StopRecording(), 60.0)
         cell.call(mc.Power(on=False), 10.0)
     report: Report | None = None
-    if need_rows and csv_path is not None:
-        rows = load_recording(csv_path)
-        report = analyse(program, rows)
-        if report_md:
-            Path(report_md).write_text(render_markdown(report), encoding="utf-8")
-            say(f"report written to {report_md}")
-        if plot_png:
-            plot_path(program, rows, plot_png, title=f"TCP path: {Path(path).name}")
-            say(f"plot written to {plot_png}")
-        for p in report.points:
-            say(f"  {p.name:>6} ({p.role}): error {p.error_mm:.6f} mm")
-        for pr in report.paths:
-            say(f"  line {pr.line} {pr.label}: commanded deviation max {pr.cmd_max_mm:.6f} mm, "
-                f"actual max {pr.act_max_mm:.6f} mm")
-    if tmp is not None:
-        tmp.cleanup()
+    try:
+        if need_rows and csv_path is not None:
+            try:
+                rows = load_recording(csv_path)
+            except (OSError, ValueError) as exc:
+                fail(f"er50hmi run: cannot read the recording back for the report: {exc}")
+                return RunResult(1, time.perf_counter() - t_wall, robot_s, None,
+                                 "recording unreadable")
+            report = analyse(program, rows)
+            try:
+                if report_md:
+                    Path(report_md).write_text(render_markdown(report), encoding="utf-8")
+                    say(f"report written to {report_md}")
+                if plot_png:
+                    plot_path(program, rows, plot_png, title=f"TCP path: {Path(path).name}")
+                    say(f"plot written to {plot_png}")
+            except OSError as exc:
+                fail(f"er50hmi run: cannot write {exc.filename or 'an output file'}: "
+                    f"{exc.strerror or exc}")
+                code = code or 1
+            for line in accuracy_lines(report):
+                say(line)
+    finally:
+        if tmp is not None:
+            tmp.cleanup()
     if record:
         say(f"recording written to {record}")
     wall = time.perf_counter() - t_wall
     say(f"done: {robot_s:.3f} s of robot time in {wall:.1f} s wall time"
         + ("" if code == 0 else f" (exit {code})"))
     return RunResult(code, wall, robot_s, report, message)
+
+
+def accuracy_lines(report: Report) -> list[str]:
+    """The report's figures for the terminal, each group under its heading."""
+    out = ["accuracy: taught points vs. where the simulated drives reached them"]
+    out += [f"  {p.name:>6} ({p.role}): error {p.error_mm:.6f} mm" for p in report.points]
+    if not report.points:
+        out.append("  (no taught point was reached)")
+    out.append("path deviation from the ideal line / circle (MoveL, MoveC)")
+    out += [f"  line {pr.line} {pr.label}: commanded max {pr.cmd_max_mm:.6f} mm, "
+            f"actual max {pr.act_max_mm:.6f} mm" for pr in report.paths]
+    if not report.paths:
+        out.append("  (no MoveL or MoveC ran)")
+    return out
+
+
+def output_problem(program: str | Path, outputs: dict[str, str | None]) -> str | None:
+    """Why one of the output files (option -> path) cannot be written, or None.
+
+    Checked before the run so that an hour of motion never ends in a file
+    that cannot be written: the folder must exist, the target must not be a
+    folder (or a FIFO or device), the program and the outputs must all be
+    different files, and the target must open for writing (tried, not
+    guessed from permission bits, which root ignores). An existing file is
+    opened for appending and left as it is; a new one is removed again.
+    """
+    seen: dict[str, str] = {os.path.realpath(program): "the program"}
+    for option, target in outputs.items():
+        if target is None:
+            continue
+        if not target.strip():
+            return f"{option} needs a file name"
+        p = Path(target)
+        folder = p.parent
+        if p.is_dir():
+            return f"{option} {target} is a folder; give a file name"
+        if not folder.is_dir():
+            return (f"{option} {target}: the folder {folder} does not exist"
+                    if not folder.exists() else f"{option} {target}: {folder} is not a folder")
+        real = os.path.realpath(p)
+        if real in seen:
+            return f"{option} {target} is the same file as {seen[real]}"
+        seen[real] = option
+        if option == "--plot":
+            problem = _plot_format_problem(p)
+            if problem is not None:
+                return f"{option} {target}: {problem}"
+        problem = _writable_problem(p)
+        if problem is not None:
+            return f"{option} {target}: {problem}"
+    return None
+
+
+def _writable_problem(p: Path) -> str | None:
+    existed = os.path.lexists(p)
+    if existed:
+        try:
+            st = p.stat()
+        except OSError as exc:
+            return f"cannot be written: {exc.strerror or exc}"
+        if not stat.S_ISREG(st.st_mode):
+            return "not a regular file"
+    try:
+        # O_NONBLOCK: a FIFO created meanwhile must not block the check.
+        fd = os.open(p, os.O_WRONLY | os.O_APPEND | os.O_CREAT | os.O_NONBLOCK, 0o666)
+    except OSError as exc:
+        return f"cannot be written: {exc.strerror or exc}"
+    os.close(fd)
+    if not existed:
+        with contextlib.suppress(OSError):
+            os.unlink(p)
+    return None
+
+
+def _plot_format_problem(p: Path) -> str | None:
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    formats = FigureCanvasBase.get_supported_filetypes()
+    suffix = p.suffix.lower().lstrip(".")
+    if suffix in formats:
+        return None
+    shown = ", ".join(f".{f}" for f in sorted(formats))
+    return (f"no image format for {'this name' if not suffix else '.' + suffix}; "
+            f"end the name in one of {shown}")

@@ -1,4 +1,7 @@
-"""The command line: kin fk / kin ik, check, run (the reference experiment)."""
+"""The command line: kin fk / kin ik, check, run, programs, points.
+
+The reference experiment runs as one of the README's commands (tests/test_cli_readme.py).
+"""
 
 from __future__ import annotations
 
@@ -11,7 +14,6 @@ import numpy as np
 import pytest
 
 from er50hmi.cli import main
-from er50hmi.motion.recorder import COLUMNS
 from er50hmi.paths import example_programs_dir
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -93,32 +95,6 @@ def test_run_refuses_a_program_with_errors_and_moves_nothing(tmp_path: Path) -> 
     assert res.returncode == 1
     assert "nothing was moved" in res.stderr
     assert "running" not in res.stdout
-
-
-def test_reference_experiment_meets_its_targets(tmp_path: Path) -> None:
-    """SPEC section 5 on the simulated cell under --fast: the Table 3 counterpart."""
-    trace, report, plot = tmp_path / "trace.csv", tmp_path / "report.md", tmp_path / "path.png"
-    res = _run("run", str(example_programs_dir() / "paper_experiment.txt"), "--fast",
-               "--record", str(trace), "--report", str(report), "--plot", str(plot))
-    assert res.returncode == 0, res.stdout + res.stderr
-    text = report.read_text(encoding="utf-8")
-    for name in ("P0", "P1", "P2", "P3"):
-        assert f"| {name} |" in text
-    errors = {}
-    for row in text.splitlines():
-        cells = [c.strip() for c in row.strip("|").split("|")]
-        if len(cells) == 5 and cells[0] in ("P0", "P1", "P2", "P3"):
-            errors[cells[0]] = float(cells[4])
-    assert set(errors) == {"P0", "P1", "P2", "P3"}
-    assert all(e <= 0.01 for e in errors.values()), errors
-    assert "Commanded path within 0.001 mm of the ideal line / circle: met" in text
-    assert plot.stat().st_size > 10_000 and plot.read_bytes()[:4] == b"\x89PNG"
-    with trace.open(encoding="utf-8") as f:
-        assert tuple(f.readline().strip().split(",")) == COLUMNS
-    data = np.loadtxt(trace, delimiter=",", skiprows=1)
-    dt = np.diff(data[:, 0])
-    assert np.allclose(dt, 0.002, atol=1e-9)  # one row per cycle, none lost
-    assert data[-1, 0] > 340.0  # the 348 s of motion at 5 mm/s (plus the approach)
 
 
 def test_programs_folder_commands(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

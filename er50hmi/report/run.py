@@ -25,7 +25,7 @@ from er50hmi.motion import commands as mc
 from er50hmi.motion.cell import Cell
 from er50hmi.motion.status import ReplyKind
 from er50hmi.program.compiler import compile_program
-from er50hmi.program.diagnostics import Severity
+from er50hmi.program.diagnostics import Severity, plural
 from er50hmi.program.executor import Executor, RunState
 from er50hmi.program.files import ProgramFileError, decode_program
 from er50hmi.report.accuracy import Report, analyse, load_recording, plot_path, render_markdown
@@ -93,7 +93,7 @@ def run_program(path: str, *, fast: bool = False, record: str | None = None,
         csv_path = str(Path(tmp.name) / "trace.csv")
 
     say(f"running {path} on the simulated cell ({'simulated time' if fast else 'real time'}, "
-        f"{len(program.steps)} statements)")
+        f"{plural(len(program.steps), 'statement')})")
     code, message, robot_s = 0, "", 0.0
     with Cell(transport="thread", sim_time=fast, mode=mc.OperatingMode.AUTOMATIC,
               robot_file=robot_file, period_s=period_s) as cell:

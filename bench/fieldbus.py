@@ -10,18 +10,21 @@ Prints ONE JSON object with flat, unit-carrying keys:
   worker does it at every publish in the motion process).
 
 The EtherCAT (pysoem) master's figures join this file when that backend lands.
+A missed target is listed in ``targets_missed``, named on stderr and makes the
+exit code 1 (``--no-fail``: always 0).
 
-    python bench/fieldbus.py [--quick]
+    python bench/fieldbus.py [--quick] [--no-fail]
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import pickle
 import statistics
 import time
+
+from _targets import finish, missed_targets
 
 from er50hmi.fieldbus.bus import BusOutputs
 from er50hmi.fieldbus.cia402 import Cia402Master, DriveState, Wish, state_of
@@ -91,11 +94,17 @@ def bench_status_channel(blocks: int) -> dict[str, object]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="fewer repetitions")
-    blocks = 5 if ap.parse_args().quick else 30
+    ap.add_argument("--no-fail", action="store_true",
+                    help="exit 0 even when a target is missed (for exploring)")
+    args = ap.parse_args()
+    blocks = 5 if args.quick else 30
     out: dict[str, object] = {}
     out.update(bench_exchange(blocks))
     out.update(bench_status_channel(blocks))
-    print(json.dumps(out))
+    exchange_us = out["sim_exchange_us_median"]
+    assert isinstance(exchange_us, float)
+    missed = missed_targets([("sim_exchange_us_median", exchange_us, "<=", EXCHANGE_TARGET_US)])
+    finish(out, missed, ["--no-fail"] if args.no_fail else [])
 
 
 if __name__ == "__main__":

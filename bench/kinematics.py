@@ -7,21 +7,23 @@ Run from the repository root::
 
 Prints ONE JSON object with flat keys whose names carry the unit
 (``*_us_median`` microseconds per call, ``*_poses_per_s``), the targets as
-``*_target`` and whether each is met as ``*_ok``. Timing: time.perf_counter
-around blocks of calls on seeded random in-range joint vectors, after a
-warm-up; the per-call time of each block, median over blocks.
+``*_target``, whether each is met as ``*_ok`` and the missed ones as
+``targets_missed``; each missed target is named on stderr and the exit code is
+1 (``--no-fail``: always 0). Timing: time.perf_counter around blocks of calls
+on seeded random in-range joint vectors, after a warm-up; the per-call time of
+each block, median over blocks.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import platform
 import statistics
 import sys
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any
 
 try:
     from er50hmi.kinematics import load_robot
@@ -30,6 +32,7 @@ except ImportError:  # not installed: run from the checkout
     from er50hmi.kinematics import load_robot
 
 import numpy as np
+from _targets import finish, missed_targets
 
 TARGETS = {
     "fk_us": 15.0,                    # <= µs per call, median
@@ -115,11 +118,24 @@ def run(quick: bool) -> dict[str, object]:
     return out
 
 
+def missed(out: dict[str, Any]) -> list[str]:
+    """The targets this run missed, named by key (see _targets.missed_targets)."""
+    return missed_targets([
+        ("fk_us_median", out["fk_us_median"], "<=", TARGETS["fk_us"]),
+        ("ik_single_us_median", out["ik_single_us_median"], "<=", TARGETS["ik_single_us"]),
+        ("ik_batch_poses_per_s", out["ik_batch_poses_per_s"], ">=",
+         TARGETS["ik_batch_poses_per_s"]),
+    ])
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="few repetitions (smoke run)")
+    parser.add_argument("--no-fail", action="store_true",
+                        help="exit 0 even when a target is missed (for exploring)")
     args = parser.parse_args(argv)
-    print(json.dumps(run(args.quick)))
+    result = run(args.quick)
+    finish(result, missed(result), ["--no-fail"] if args.no_fail else [])
     return 0
 
 

@@ -90,8 +90,8 @@ def _period(text: str) -> float:
     return value
 
 
-def _option_parents() -> tuple[argparse.ArgumentParser, argparse.ArgumentParser]:
-    """``--robot`` and ``--dir`` as accepted after a command.
+def _option_parents() -> list[argparse.ArgumentParser]:
+    """``--robot`` and ``--dir`` as every command accepts them after its name.
 
     SUPPRESS keeps a command's unset option from overwriting the value given
     before the command (argparse copies a sub-parser's defaults over it).
@@ -102,7 +102,7 @@ def _option_parents() -> tuple[argparse.ArgumentParser, argparse.ArgumentParser]
     folder = _Parser(add_help=False)
     folder.add_argument("--dir", metavar="FOLDER", default=argparse.SUPPRESS,
                         help="programs folder (default: the user's data folder)")
-    return robot, folder
+    return [robot, folder]
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -121,17 +121,17 @@ def _parser() -> argparse.ArgumentParser:
                    help="robot file for every command (default: the shipped ER50)")
     p.add_argument("--dir", metavar="FOLDER", default=None,
                    help=f"programs folder (default: {default_programs_dir()})")
-    robot, folder = _option_parents()
+    common = _option_parents()
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
 
-    kin = sub.add_parser("kin", help="forward / inverse kinematics", parents=[robot])
+    kin = sub.add_parser("kin", help="forward / inverse kinematics", parents=common)
     ksub = kin.add_subparsers(dest="kin_command", metavar="fk|ik", required=True)
-    fk = ksub.add_parser("fk", help="joints (deg) -> flange pose", parents=[robot],
+    fk = ksub.add_parser("fk", help="joints (deg) -> flange pose", parents=common,
                          usage="%(prog)s [-h] [--json] [--robot FILE] J1 J2 J3 J4 J5 J6")
     _numbers(fk, "joints", what=JOINTS, metavar="J1..J6",
              help="the six joint angles in degrees (negative values are fine: -10)")
     fk.add_argument("--json", action="store_true", help="machine-readable output")
-    ik = ksub.add_parser("ik", help="flange pose -> joints (deg)", parents=[robot],
+    ik = ksub.add_parser("ik", help="flange pose -> joints (deg)", parents=common,
                          usage="%(prog)s [-h] [--near J1..J6] [--all] [--json] "
                                "[--robot FILE] X Y Z A B C")
     _numbers(ik, "pose", what=POSE, metavar="X..C",
@@ -142,7 +142,7 @@ def _parser() -> argparse.ArgumentParser:
     ik.add_argument("--json", action="store_true", help="machine-readable output")
 
     chk = sub.add_parser("check", help="compile program files and print diagnostics",
-                         parents=[robot, folder],
+                         parents=common,
                          description="Compile program files against the robot file (its "
                                      "joint ranges and limits) and print file:line:col "
                                      "diagnostics; exit 1 when any file has an error.")
@@ -150,7 +150,7 @@ def _parser() -> argparse.ArgumentParser:
 
     run = sub.add_parser(
         "run", help="run a program on the simulated cell (AUTOMATIC, real time by default)",
-        parents=[robot, folder],
+        parents=common,
         description="Run a program on the simulated cell in AUTOMATIC mode. Real time is "
                     "the default: the robot takes as long as the real one would. --fast "
                     "runs on simulated time, as fast as the CPU allows, through the same "
@@ -167,57 +167,57 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--period-ms", type=_period, default=2.0, metavar="MS",
                      help="cycle period, 1..8 ms (default 2)")
 
-    _programs_parsers(sub, folder)
-    _points_parsers(sub, robot, folder, PROGRAM_RULE)
+    _programs_parsers(sub, common)
+    _points_parsers(sub, common, PROGRAM_RULE)
     return p
 
 
-def _programs_parsers(sub: Any, folder: argparse.ArgumentParser) -> None:
-    prog = sub.add_parser("programs", parents=[folder],
+def _programs_parsers(sub: Any, common: list[argparse.ArgumentParser]) -> None:
+    prog = sub.add_parser("programs", parents=common,
                           help="the programs folder: list, new, show, copy, rename, delete")
     psub = prog.add_subparsers(dest="programs_command", required=True,
                                metavar="list|new|show|copy|rename|delete")
-    psub.add_parser("list", help="list the programs", parents=[folder])
-    p = psub.add_parser("new", help="create an empty program", parents=[folder])
+    psub.add_parser("list", help="list the programs", parents=common)
+    p = psub.add_parser("new", help="create an empty program", parents=common)
     p.add_argument("name")
-    p = psub.add_parser("show", help="print a program", parents=[folder])
+    p = psub.add_parser("show", help="print a program", parents=common)
     p.add_argument("name")
-    p = psub.add_parser("copy", help="save a program under another name", parents=[folder])
-    p.add_argument("name")
-    p.add_argument("new_name")
-    p = psub.add_parser("rename", help="rename a program", parents=[folder])
+    p = psub.add_parser("copy", help="save a program under another name", parents=common)
     p.add_argument("name")
     p.add_argument("new_name")
-    p = psub.add_parser("delete", help="delete a program", parents=[folder])
+    p = psub.add_parser("rename", help="rename a program", parents=common)
+    p.add_argument("name")
+    p.add_argument("new_name")
+    p = psub.add_parser("delete", help="delete a program", parents=common)
     p.add_argument("name")
 
 
-def _points_parsers(sub: Any, robot: argparse.ArgumentParser, folder: argparse.ArgumentParser,
-                    rule: str) -> None:
-    both = [robot, folder]
-    pts = sub.add_parser("points", parents=both,
+def _points_parsers(sub: Any, common: list[argparse.ArgumentParser], rule: str) -> None:
+    pts = sub.add_parser("points", parents=common,
                          help="teach points of a program: list, add, update, rename, delete",
                          description=f"Teach points of a program. FILE is {rule}, so "
                                      "'programs new cell1' then 'points cell1 list' works.")
     pts.add_argument("file", metavar="FILE", help=f"program: {rule}")
     tsub = pts.add_subparsers(dest="points_command", required=True,
                               metavar="list|add|update|rename|delete")
-    tsub.add_parser("list", help="list the points", parents=both)
+    tsub.add_parser("list", help="list the points", parents=common)
     p = tsub.add_parser("add", help="teach a point from joints (pose by forward kinematics)",
-                        parents=both, usage="%(prog)s [-h] [--name NAME] --joints J1..J6")
+                        parents=common,
+                        usage="%(prog)s [-h] [--name NAME] [--robot FILE] [--dir FOLDER] "
+                              "--joints J1..J6")
     p.add_argument("--name", help="point name (default: the next free P<n>)")
     _numbers(p, "--joints", what=JOINTS, metavar="J1..J6", required=True,
              help="the six joint angles in degrees")
-    p = tsub.add_parser("update", help="re-teach a point from joints", parents=both,
-                        usage="%(prog)s [-h] name --joints J1..J6")
+    p = tsub.add_parser("update", help="re-teach a point from joints", parents=common,
+                        usage="%(prog)s [-h] [--robot FILE] [--dir FOLDER] name --joints J1..J6")
     p.add_argument("name")
     _numbers(p, "--joints", what=JOINTS, metavar="J1..J6", required=True,
              help="the six joint angles in degrees")
-    p = tsub.add_parser("rename", help="rename a point and its uses", parents=both)
+    p = tsub.add_parser("rename", help="rename a point and its uses", parents=common)
     p.add_argument("name")
     p.add_argument("new_name")
     p = tsub.add_parser("delete", help="delete a point (refused while it is used)",
-                        parents=both)
+                        parents=common)
     p.add_argument("name")
 
 

@@ -64,7 +64,10 @@ def test_a_bad_robot_file_is_one_line_for_every_command(kind: str, tmp_path: Pat
         ["run", prog, "--fast"],
         ["points", prog, "add", "--joints", "0", "0", "90", "0", "30", "0"],
         ["points", prog, "list"],
+        ["programs", "list", "--dir", str(tmp_path)],
     ]
+    assert main(["--robot", robot]) == 1  # no command: the demo uses the robot file too
+    assert robot in capsys.readouterr().err
     for args in commands:
         for placed in (["--robot", robot, *args], [*args, "--robot", robot]):
             assert main(placed) == 1, placed

@@ -40,7 +40,16 @@ def _common(s: Status) -> Verdict | None:
     return None
 
 
+# CiA 402 states (Status.drive_states carries their names) in which a drive's
+# power stage is off; a drive in fault is not counted: Power off still settles
+# what the others do after a reset.
+_DRIVE_OFF = ("switch on disabled", "not ready to switch on")
+
+
 def can_power(s: Status, on: bool) -> Verdict:
+    """Power on only when something is off; power off only when something is on
+    and nothing is moving or braking (switching off while braking is a stop
+    without a ramp)."""
     if s.controller_lost:
         return _no("controller lost: the motion process is not running")
     if on:
@@ -48,9 +57,16 @@ def can_power(s: Status, on: bool) -> Verdict:
             return _no("emergency stop is latched: reset first")
         if s.group_state is GroupState.ERROR_STOP:
             return _no(f"the robot is in error stop ({s.error or 'error'}): reset first")
+        if s.powered:
+            return _no("the drives are already on")
         return OK
     if s.group_state in (GroupState.MOVING, GroupState.HOMING):
         return _no("the robot is moving: stop it before switching the power off")
+    if s.active_command:
+        # Stopping or an emergency-stop ramp: the drives go off once it stands still.
+        return _no("the robot is braking: switch the power off when it stands still")
+    if not s.powered and all(d in _DRIVE_OFF for d in s.drive_states):
+        return _no("the drives are already off")
     return OK
 
 

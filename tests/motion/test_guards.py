@@ -156,3 +156,39 @@ def test_guards_are_pure() -> None:
                guards.can_reset, guards.can_stop, guards.can_pause, guards.can_resume):
         assert fn(READY) == fn(READY)
     assert before == READY
+
+
+# ---- power: only what makes sense now (issue 7) -------------------------------------------
+OFF = replace(UNPOWERED, drive_states=("switch on disabled",) * 6)
+
+
+def test_power_on_while_already_on_is_refused() -> None:
+    """A second Power on would re-seat the setpoint on the lagging actual position
+    of a moving robot (the joint-speed monitor tripped on it)."""
+    refused(guards.can_power(READY, True), "already on")
+    refused(guards.can_power(MOVING, True), "already on")
+    assert guards.can_power(OFF, True)
+    # One drive dropped out (not all enabled): switching on again is the remedy.
+    assert guards.can_power(replace(READY, powered=False), True)
+
+
+def test_power_off_while_already_off_is_refused() -> None:
+    refused(guards.can_power(OFF, False), "already off")
+    mixed = replace(OFF, drive_states=("switch on disabled",) * 5 + ("ready to switch on",))
+    assert guards.can_power(mixed, False)  # a drive on its way up: off still means something
+    faulted = replace(OFF, drive_states=("fault",) + ("switch on disabled",) * 5)
+    assert guards.can_power(faulted, False)
+    # States not known yet: no evidence that the drives are off.
+    assert guards.can_power(UNPOWERED, False)
+
+
+def test_power_off_while_braking_is_refused() -> None:
+    """Switching the drives off while the robot still brakes is a stop without a ramp."""
+    stopping = replace(AUTO, group_state=GroupState.STOPPING, stop_held=True,
+                       active_command="MoveJ")
+    refused(guards.can_power(stopping, False), "braking", "stands still")
+    ramp = replace(ESTOP, active_command="EStop")
+    refused(guards.can_power(ramp, False), "braking")
+    # Once it stands still (the stop held, the E-stop ramp over) power off is fine.
+    assert guards.can_power(replace(stopping, active_command=""), False)
+    assert guards.can_power(ESTOP, False)

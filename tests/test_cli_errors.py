@@ -144,6 +144,19 @@ def test_a_closed_pipe_ends_quietly() -> None:
     assert res.stderr == "" and res.stdout.count("\n") == 1
 
 
+def test_a_closed_pipe_during_a_run_stops_it_quietly() -> None:
+    """The progress lines come from the program's thread: a failed one must not kill it."""
+    tour = Path(__file__).resolve().parent.parent / "programs" / "movej_tour.txt"
+    t0 = time.monotonic()
+    # Real time: the third line is printed ~1.3 s in, long after head has gone.
+    res = subprocess.run(["bash", "-o", "pipefail", "-c", f"{ER50HMI} run {tour} | head -2"],
+                         capture_output=True, text=True, timeout=60)
+    assert res.returncode == EXIT_BROKEN_PIPE, res.stderr
+    assert res.stderr == ""
+    assert res.stdout.splitlines()[1].startswith("  t=    0.000 s  line 10: MoveJ")
+    assert time.monotonic() - t0 < 8.0  # stopped, not run to its end (9 s of motion)
+
+
 def test_a_symlink_loop_in_the_programs_folder(tmp_path: Path, capsys: Capsys) -> None:
     folder = tmp_path / "progs"
     folder.mkdir()

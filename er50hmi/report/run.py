@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import queue
 import stat
 import sys
 import tempfile
@@ -108,25 +109,40 @@ def run_program(path: str, *, fast: bool = False, record: str | None = None,
                 return RunResult(2, time.perf_counter() - t_wall, 0.0, None, r.reason)
         lines = text.splitlines()
         t0 = cell.status().t_s
+        # The executor's callbacks run on its thread: they only queue the line (stamped
+        # with the robot time now), and this thread prints it. A print that fails (a
+        # closed pipe) then happens here, where it can stop the robot, and never
+        # kills the executor's thread mid-program.
+        progress: queue.SimpleQueue[str] = queue.SimpleQueue()
 
         def on_step(_index: int, line: int) -> None:
             src = lines[line - 1].strip() if 0 < line <= len(lines) else ""
-            say(f"  t={cell.status().t_s - t0:9.3f} s  line {line}: {src}")
+            progress.put(f"  t={cell.status().t_s - t0:9.3f} s  line {line}: {src}")
 
         def on_notice(_line: int, note: str) -> None:
-            say(f"  t={cell.status().t_s - t0:9.3f} s  approach MoveJ added: {note}")
+            progress.put(f"  t={cell.status().t_s - t0:9.3f} s  approach MoveJ added: {note}")
+
+        def print_progress() -> None:
+            while True:
+                try:
+                    say(progress.get_nowait())
+                except queue.Empty:
+                    return
 
         ex = Executor(cell, program, on_step=on_step, on_notice=on_notice)
         ex.run()
         try:
             while ex.state in (RunState.RUNNING, RunState.STEPPING):
                 ex.wait(0.05)
+                print_progress()
+            print_progress()
         except KeyboardInterrupt:
-            with contextlib.suppress(Exception):
-                ex.stop()
-            ex.wait(30.0)
+            _stop_on_path(ex)
             fail("er50hmi run: interrupted: the robot was stopped on its path")
             code = 130
+        except BrokenPipeError:
+            _stop_on_path(ex)  # nobody reads the progress any more: stop, then end quietly
+            raise
         st = ex.status()
         if st.state is RunState.ERROR:
             fail(f"er50hmi run: program stopped with an error at {st.message}")
@@ -171,6 +187,12 @@ def run_program(path: str, *, fast: bool = False, record: str | None = None,
     say(f"done: {robot_s:.3f} s of robot time in {wall:.1f} s wall time"
         + ("" if code == 0 else f" (exit {code})"))
     return RunResult(code, wall, robot_s, report, message)
+
+
+def _stop_on_path(ex: Executor) -> None:
+    with contextlib.suppress(Exception):
+        ex.stop()
+    ex.wait(30.0)
 
 
 def accuracy_lines(report: Report) -> list[str]:

@@ -17,7 +17,14 @@ from er50hmi.motion import guards, jogs
 from er50hmi.motion.drives import POWER_TIMEOUT_S, RESET_TIMEOUT_S, PowerOp, ResetOp
 from er50hmi.motion.motions import EStopRamp, Motion
 from er50hmi.motion.plcopen import MotionEvent
-from er50hmi.motion.status import ErrorKind, EventCode, GroupState, ReplyKind, Severity
+from er50hmi.motion.status import (
+    ErrorKind,
+    EventCode,
+    GroupState,
+    Reply,
+    ReplyKind,
+    Severity,
+)
 
 
 @dataclass(frozen=True)
@@ -45,9 +52,21 @@ class CommandHandlers:
         self.watch.renew_lease(self.t, float(cmd.duration_s))
 
     def _on_Power(self, cmd: c.Power) -> None:
-        v = guards.can_power(self._status_now(), cmd.on)
-        if not v:
-            return self._reject(cmd, v)
+        pending = self.power_op
+        if pending is not None and (cmd.on or not pending.on):
+            # The status cannot tell yet: the drives are still on their way.
+            doing = "switching on" if pending.on else "switching off"
+            return self._reject(cmd, f"the drives are {doing}: wait for "
+                                     f"Power(on={pending.on}) to finish")
+        if pending is not None and pending.on:
+            # Off wins over an unfinished on (nothing can move before it finished).
+            self._emit(Reply(pending.id, ReplyKind.FAILED, "cancelled by Power(on=False)",
+                             "Power"))
+            self.power_op = None
+        else:
+            v = guards.can_power(self._status_now(), cmd.on)
+            if not v:
+                return self._reject(cmd, v)
         self._reply(cmd, ReplyKind.ACCEPTED)
         if cmd.on:
             self.drives.wish = Wish.ENABLED

@@ -412,6 +412,11 @@ class MotionWorker(CommandHandlers, threading.Thread):
         if not isinstance(cmd, c.Command):
             self._event(Severity.ERROR, EventCode.BAD_COMMAND, f"not a command: {cmd!r}"[:200])
             return
+        bad_id = c.check_id(cmd)
+        if bad_id:
+            # No reply can be addressed to it: say so where an operator looks.
+            self._event(Severity.ERROR, EventCode.BAD_COMMAND, bad_id)
+            return
         handler = self._handlers.get(type(cmd))
         if handler is None:
             self._reply(cmd, ReplyKind.REJECTED, f"unknown command {cmd.type_name}")

@@ -54,6 +54,7 @@ class CellConfig:
     mode: c.OperatingMode = c.OperatingMode.MANUAL
     realtime: bool = True
     bus: str = "sim"
+    samples_history_s: float = 60.0   # the sample ring holds at least this much (s)
 
 
 class ControllerLost(RuntimeError):
@@ -110,7 +111,7 @@ class _ProcessPort(_QueuePort):
 
 
 def _build_worker(cfg: CellConfig, port: Any, realtime: tuple[bool, str],
-                  heartbeat: bool) -> Any:
+                  heartbeat: bool, samples: Any = None) -> Any:
     from er50hmi.fieldbus.simcell import SimulatedBus
     from er50hmi.kinematics import load_robot
     from er50hmi.motion.worker import MotionWorker, WorkerConfig
@@ -128,7 +129,11 @@ def _build_worker(cfg: CellConfig, port: Any, realtime: tuple[bool, str],
     wcfg = WorkerConfig(period_s=cfg.period_s, sim_time=cfg.sim_time,
                         publish_every=publish_every, heartbeat=heartbeat,
                         realtime=realtime, mode=cfg.mode, spin_s=spin)
-    return MotionWorker(robot, bus, port, wcfg)
+    if samples is None:
+        from er50hmi.motion.samples import SampleRing, capacity_for
+
+        samples = SampleRing(capacity_for(cfg.period_s, cfg.samples_history_s))
+    return MotionWorker(robot, bus, port, wcfg, samples)
 
 
 def motion_process_main(cfg: CellConfig, commands: Any, outbox: Any, shm_name: str,
@@ -150,13 +155,18 @@ def motion_process_main(cfg: CellConfig, commands: Any, outbox: Any, shm_name: s
     # Python switches threads every 5 ms by default; the queue feeder thread
     # must never hold the interpreter that long against the cycle.
     sys.setswitchinterval(0.0002)
+    from er50hmi.motion.samples import SharedSampleRing, capacity_for
+
     port = _ProcessPort(commands, outbox, shm_name)
+    samples = SharedSampleRing(shm_name + "-samples",
+                               capacity_for(cfg.period_s, cfg.samples_history_s))
     try:
-        worker = _build_worker(cfg, port, realtime, heartbeat=True)
+        worker = _build_worker(cfg, port, realtime, heartbeat=True, samples=samples)
         worker.start()
         ready.set()
         worker.join()
     finally:
+        samples.close()
         port.writer.close()
         port.writer.unlink()
         outbox.close()
@@ -171,7 +181,8 @@ class Cell:
                  sim_time: bool = False, robot_file: str | None = None,
                  initial_joints_deg: Sequence[float] | None = None,
                  mode: c.OperatingMode = c.OperatingMode.MANUAL,
-                 realtime: bool = True, bus: str = "sim") -> None:
+                 realtime: bool = True, bus: str = "sim",
+                 samples_history_s: float = 60.0) -> None:
         if transport not in ("thread", "process"):
             raise ValueError(f"transport must be 'thread' or 'process', not {transport!r}")
         if transport == "process" and sim_time:
@@ -179,7 +190,7 @@ class Cell:
         self.transport = transport
         self.config = CellConfig(period_s, sim_time, robot_file,
                                  tuple(initial_joints_deg) if initial_joints_deg else None,
-                                 mode, realtime, bus)
+                                 mode, realtime, bus, samples_history_s)
         # Replies by command id, the newest REPLY_MEMORY ids (a cell runs for weeks).
         self._replies: OrderedDict[int, list[Reply]] = OrderedDict()
         self._cond = threading.Condition()
@@ -209,6 +220,7 @@ class Cell:
             self.worker.start()
             self._outbox: Any = self._port.outbox
             self._commands: Any = self._port.commands
+            self._samples: Any = self.worker.samples.reader()
         else:
             ctx = mp.get_context("spawn")
             self._commands = ctx.Queue()
@@ -234,6 +246,9 @@ class Cell:
             from er50hmi.motion.shm import SnapshotReader
 
             self._reader = SnapshotReader(self._shm_name)
+            from er50hmi.motion.samples import SharedSampleReader
+
+            self._samples = SharedSampleReader(self._shm_name + "-samples")
             self._spawn(self._heartbeat_loop, "er50-heartbeat")
         self._spawn(self._outbox_loop, "er50-events")
         self._spawn(self._lease_loop, "er50-lease")
@@ -266,6 +281,8 @@ class Cell:
                 self._proc.join(5)
             with contextlib.suppress(Exception):
                 self._reader.close()
+            with contextlib.suppress(Exception):
+                self._samples.close()
         for t in self._threads:
             t.join(timeout_s)
         if self.transport == "process":
@@ -411,6 +428,19 @@ class Cell:
         if self._lost:
             st = replace(st, controller_lost=True, error=f"controller lost: {self._lost_reason}")
         return st
+
+    def samples_since(self, seq: int) -> tuple[Any, int, int]:
+        """Every cycle's sample from ``seq`` on: (numpy structured array of
+        ``samples.SAMPLE_DTYPE``, the ``seq`` to ask for next, how many were lost).
+
+        Start with ``seq=0`` (everything the ring still holds, the loss counted
+        from the first cycle) or with ``cell.samples_head()`` (only what comes
+        next). Safe to call from any thread."""
+        return self._samples.samples_since(seq)
+
+    def samples_head(self) -> int:
+        """The ``seq`` the next sample will carry."""
+        return self._samples.head
 
     def events(self) -> list[Event]:
         """Drain the events received so far (alarm pane, log, CLI output)."""

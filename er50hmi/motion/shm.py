@@ -153,7 +153,7 @@ class SnapshotWriter:
         self.unlink()
 
 
-def _attach_untracked(name: str) -> tuple[memoryview, Any]:
+def attach_untracked(name: str) -> tuple[memoryview, Any]:
     """Map segment ``name`` without telling the resource tracker; return (buffer, owner).
 
     ``owner`` is an object with ``close()`` that must outlive the buffer.
@@ -190,7 +190,7 @@ class SnapshotReader:
             raise ValueError(f"max_tries must be >= 1, got {max_tries}")
         self.name = name
         self.max_tries = max_tries
-        self._buf, self._owner = _attach_untracked(name)
+        self._buf, self._owner = attach_untracked(name)
         self._closed = False
         try:
             if len(self._buf) < _HEADER_BYTES:

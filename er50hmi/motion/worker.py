@@ -28,6 +28,7 @@ same code runs on a real-time grid (``Ticker``) or on simulated time.
 from __future__ import annotations
 
 import contextlib
+import math
 import threading
 import time
 import traceback
@@ -37,6 +38,7 @@ from typing import Any, Protocol
 
 from er50hmi.fieldbus.bus import DriveBus
 from er50hmi.fieldbus.cia402 import Wish
+from er50hmi.kinematics.orientation import matrix_to_pose
 from er50hmi.kinematics.robot import Robot
 from er50hmi.motion import commands as c
 from er50hmi.motion import guards
@@ -59,6 +61,7 @@ from er50hmi.motion.plcopen import (
 from er50hmi.motion.recorder import Recorder
 from er50hmi.motion.rt import CycleStats, GcGuard, Ticker
 from er50hmi.motion.safety import SafetyMonitor
+from er50hmi.motion.samples import SampleRing, capacity_for
 from er50hmi.motion.scheduler import PlannerBug, PlanScheduler
 from er50hmi.motion.speeds import MANUAL_PLAN_SHARE
 from er50hmi.motion.status import (
@@ -124,7 +127,8 @@ class WorkerConfig:
 class MotionWorker(CommandHandlers, threading.Thread):
     """The cycle thread. Start it, send commands through its port, stop with Shutdown."""
 
-    def __init__(self, robot: Robot, bus: DriveBus, port: Port, config: WorkerConfig) -> None:
+    def __init__(self, robot: Robot, bus: DriveBus, port: Port, config: WorkerConfig,
+                 samples: SampleRing | None = None) -> None:
         super().__init__(name="er50-motion-worker", daemon=True)
         if not 0.001 <= config.period_s <= 0.008:
             raise ValueError(f"cycle period {config.period_s * 1e3:g} ms is outside 1..8 ms")
@@ -146,6 +150,9 @@ class MotionWorker(CommandHandlers, threading.Thread):
         self.plans = PlanScheduler(robot, self.dt, self._emit)
         self.recorder = Recorder(lambda q: robot.poses_batch(q, self.frames.tool),
                                  clock=lambda: self.t)
+        self.samples = samples if samples is not None else SampleRing(
+            capacity_for(config.period_s))
+        self._prev_cmd_tcp: tuple[float, ...] | None = None
         # commanded joints and their per-cycle velocity
         self.cmd_q: Joints = (0.0,) * self.dof
         self.cmd_v: list[float] = [0.0] * self.dof
@@ -364,6 +371,7 @@ class MotionWorker(CommandHandlers, threading.Thread):
         """Record, publish, answer, then the slack work; each part on its own, so a
         failing publish does not hold back the events that say why."""
         self._guarded("the recorder", self._record)
+        self._guarded("the sample ring", self._sample, ticker)
         if self.cycles % self.cfg.publish_every == 0 or self._outgoing:
             self._guarded("the status publish", self._publish)
         self._guarded("the event channel", self._flush_outgoing)
@@ -378,6 +386,24 @@ class MotionWorker(CommandHandlers, threading.Thread):
         if self.recorder.streaming or (self.cycles % self.cfg.publish_every == 0):
             tag = self.motion.tag if self.motion is not None else 0
             self.recorder.add((self.t, *self.cmd_q, *self.drives.plant_joints(), float(tag)))
+
+    def _sample(self, ticker: Ticker | None) -> None:
+        """This cycle's record in the sample ring (commanded/actual joints and TCP)."""
+        robot, tool, conv = self.robot, self.frames.tool, self.robot.convention
+        cmd_q = self.cmd_q
+        act_q = self.drives.plant_joints()
+        cmd_tcp = matrix_to_pose(robot.forward_rows(cmd_q, tool), conv)
+        act_tcp = matrix_to_pose(robot.forward_rows(act_q, tool), conv)
+        prev = self._prev_cmd_tcp
+        speed = 0.0 if prev is None else math.dist(cmd_tcp[:3], prev[:3]) / self.dt
+        self._prev_cmd_tcp = cmd_tcp
+        late_us = 0.0
+        if ticker is not None:
+            late_us = max(0.0, (ticker.last_wake_ns - ticker.deadline_ns) / 1000.0)
+        tag = self.motion.tag if self.motion is not None else 0
+        self.samples.write((self.t, time.monotonic(), *cmd_q, *act_q, *cmd_tcp, *act_tcp, speed,
+                            *(a - b for a, b in zip(cmd_q, act_q, strict=True)), late_us,
+                            float(tag)))
 
     def _plan(self, budget_end_ns: int | None) -> None:
         self.plans.plan_in_slack(budget_end_ns, cmd_q=self.cmd_q,

@@ -177,6 +177,13 @@ def test_a_symlink_loop_in_the_programs_folder(tmp_path: Path, capsys: Capsys) -
         assert "loop.txt" in cap.err and "Too many levels of symbolic links" in cap.err
     assert main([*d, "check", "loop"]) == 1
     assert "Too many levels of symbolic links" in capsys.readouterr().out
+    for args in (["show", "loop"], ["delete", "loop.txt"], ["rename", "loop", "other"],
+                 ["copy", "loop", "other"], ["copy", "good", "loop"], ["new", "loop"]):
+        assert main([*d, "programs", *args]) == 1, args
+        cap = capsys.readouterr()
+        _no_traceback(cap.err)
+        assert "loop.txt: Too many levels of symbolic links" in cap.err, (args, cap.err)
+    assert sorted(p.name for p in folder.iterdir()) == ["good.txt", "loop", "loop.txt"]
     empty = tmp_path / "only-loops"
     empty.mkdir()
     (empty / "x.txt").symlink_to("x.txt")

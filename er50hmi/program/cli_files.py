@@ -16,6 +16,7 @@ the pose is their forward kinematics with the robot file's default tool.
 from __future__ import annotations
 
 import argparse
+import errno
 import os
 import stat
 import sys
@@ -77,11 +78,33 @@ def _regular_file(path: Path) -> None:
         raise ProgramFileError(f"{path}: not a regular file", str(path))
 
 
+def _refuse_link_loop(folder: Path, name: str) -> None:
+    """Name a symlink loop in the folder before the store meets it.
+
+    The store resolves names to keep them inside the folder, and Python's
+    resolve() raises RuntimeError (not OSError) on a loop; this says it plainly.
+    """
+    if not name or any(s in name for s in ("/", os.sep)):
+        return  # the store refuses such names with its own message
+    path = folder / (name if name.lower().endswith(".txt") else name + ".txt")
+    if not os.path.islink(path):
+        return
+    try:
+        path.stat()
+    except OSError as exc:
+        if exc.errno == errno.ELOOP:
+            raise ProgramFileError(f"{path}: {exc.strerror}: a symbolic link loop, not a "
+                                   "program (remove the link with rm)", name) from None
+
+
 def programs_main(args: argparse.Namespace, out: TextIO | None = None) -> int:
     stream = out if out is not None else sys.stdout
     try:
         store = ProgramStore(args.dir)
         cmd = args.programs_command
+        for name in (getattr(args, "name", None), getattr(args, "new_name", None)):
+            if name is not None:
+                _refuse_link_loop(store.folder, name)
         if cmd == "list":
             names = store.list()
             for name in names:

@@ -38,6 +38,15 @@ DEBUG_ENV = "ER50HMI_DEBUG"
 
 JOINTS = "joint values (J1..J6)"
 POSE = "pose values (X Y Z A B C)"
+# Bounds of what a number on the command line can mean, checked where it is read (the
+# kinematics overflows on 1e308): no robot file's joint range leaves +-720 deg (two
+# turns), no arm reaches 100 m, and one turn either way says every Euler angle.
+JOINT_LIMIT_DEG = 720.0
+POSITION_LIMIT_MM = 100_000.0
+ANGLE_LIMIT_DEG = 360.0
+_JOINT_BOUNDS = tuple((f"J{i}", JOINT_LIMIT_DEG, "deg") for i in range(1, 7))
+_POSE_BOUNDS = (*((axis, POSITION_LIMIT_MM, "mm") for axis in "XYZ"),
+                *((axis, ANGLE_LIMIT_DEG, "deg") for axis in "ABC"))
 # argparse takes any "-<digit>..." it cannot read as its own narrow integer/decimal
 # pattern for an option: "-1e1" and "-inf" would be "unrecognized arguments".
 _NEGATIVE_NUMBER = re.compile(
@@ -62,16 +71,21 @@ def _finite(text: str) -> float:
     return value
 
 
-def _exactly(count: int, what: str) -> type[argparse.Action]:
-    """An action that takes any number of values and says what is needed if it is wrong."""
+def _exactly(what: str, bounds: tuple[tuple[str, float, str], ...]) -> type[argparse.Action]:
+    """An action that takes any number of values and says what is needed if they are wrong:
+    how many, and each value's bound (name, +-limit, unit)."""
 
     class Exactly(argparse.Action):
         def __call__(self, parser: argparse.ArgumentParser, namespace: argparse.Namespace,
                      values: Any, option_string: str | None = None) -> None:
+            where = f"{option_string}: " if option_string else ""
             got = len(values)
-            if got != count:
-                where = f"{option_string}: " if option_string else ""
-                parser.error(f"{where}{count} {what} needed, got {got}")
+            if got != len(bounds):
+                parser.error(f"{where}{len(bounds)} {what} needed, got {got}")
+            for value, (name, limit, unit) in zip(values, bounds, strict=True):
+                if abs(value) > limit:
+                    parser.error(f"{where}{name} = {value:g} {unit} is outside "
+                                 f"-{limit:g}..{limit:g} {unit}")
             setattr(namespace, self.dest, list(values))
 
     return Exactly
@@ -79,8 +93,9 @@ def _exactly(count: int, what: str) -> type[argparse.Action]:
 
 def _numbers(p: argparse.ArgumentParser, *flags: str, what: str, metavar: str, help: str,
              **kwargs: Any) -> None:
-    p.add_argument(*flags, nargs="*", type=_finite, action=_exactly(6, what), metavar=metavar,
-                   help=help, **kwargs)
+    bounds = _POSE_BOUNDS if what == POSE else _JOINT_BOUNDS
+    p.add_argument(*flags, nargs="*", type=_finite, action=_exactly(what, bounds),
+                   metavar=metavar, help=help, **kwargs)
 
 
 def _period(text: str) -> float:

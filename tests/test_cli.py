@@ -99,9 +99,12 @@ def test_run_refuses_a_program_with_errors_and_moves_nothing(tmp_path: Path) -> 
 
 def test_programs_folder_commands(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     folder = tmp_path / "programs"
+    folder.mkdir()
     assert main(["programs", "--dir", str(folder), "list"]) == 0
-    assert "paper_experiment.txt" in capsys.readouterr().out  # seeded with the examples
+    assert capsys.readouterr().out.strip() == f"no programs in {folder}"
     assert main(["programs", "--dir", str(folder), "new", "cell"]) == 0
+    assert main(["programs", "--dir", str(folder), "list"]) == 0
+    assert capsys.readouterr().out.split()[-1] == "cell.txt"
     assert (folder / "cell.txt").exists()
     assert main(["programs", "--dir", str(folder), "copy", "cell", "cell2"]) == 0
     assert main(["programs", "--dir", str(folder), "rename", "cell2", "cell3"]) == 0

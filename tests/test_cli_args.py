@@ -73,6 +73,13 @@ def test_negative_numbers_are_values_everywhere(tmp_path: Path, capsys: Capsys) 
      "--joints: 6 joint values (J1..J6) needed, got 0"),
     (["kin", "fk", "1", "2", "3", "4", "5", "-inf"], "not a finite number: '-inf'"),
     (["kin", "fk", "1", "2", "3", "4", "5", "x"], "not a number: 'x'"),
+    (["kin", "fk", "0", "0", "0", "0", "0", "-721"], "J6 = -721 deg is outside -720..720 deg"),
+    (["kin", "ik", "0", "0", "0", "0", "0", "0", "--near", "1e308", "0", "0", "0", "0", "0"],
+     "--near: J1 = 1e+308 deg is outside -720..720 deg"),
+    (["kin", "ik", "1e6", "0", "0", "0", "0", "0"], "X = 1e+06 mm is outside -100000..100000 mm"),
+    (["kin", "ik", "0", "0", "0", "0", "0", "-400"], "C = -400 deg is outside -360..360 deg"),
+    (["points", "x.txt", "add", "--joints", "0", "1e300", "0", "0", "0", "0"],
+     "--joints: J2 = 1e+300 deg is outside -720..720 deg"),
 ])
 def test_wrong_counts_and_values_say_what_is_needed(args: list[str], message: str,
                                                     capsys: Capsys) -> None:

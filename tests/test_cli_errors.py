@@ -128,6 +128,22 @@ def test_an_output_that_cannot_be_written_is_refused_before_the_run(
     assert not (tmp_path / "path.txt").exists()
 
 
+def test_run_reads_only_a_regular_program_file_of_bounded_size(tmp_path: Path,
+                                                               capsys: Capsys) -> None:
+    fifo = tmp_path / "fifo.txt"
+    os.mkfifo(fifo)
+    big = tmp_path / "big.txt"
+    big.write_text("Wait 1;\n" * 200_000, encoding="utf-8")  # 1.6 MB
+    cases = ((fifo, "not a regular file"), (Path("/dev/zero"), "not a regular file"),
+             (tmp_path, "Is a directory"), (big, "larger than the limit of 1,048,576"))
+    for path, message in cases:
+        assert main(["run", str(path), "--fast"]) == 1  # at once: no blocking read, no OOM
+        cap = capsys.readouterr()
+        _no_traceback(cap.err)
+        assert str(path) in cap.err and message in cap.err, cap.err
+        assert "running" not in cap.out
+
+
 def test_a_closed_pipe_ends_quietly() -> None:
     args = [ER50HMI, "kin", "ik", "1039", "0", "1620", "180", "90", "180", "--all"]
     # The reader is gone before the command writes a byte: EPIPE for certain.

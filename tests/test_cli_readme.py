@@ -58,6 +58,7 @@ def pasted(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, list[Pasted]
     work = tmp_path_factory.mktemp("readme")
     shutil.copytree(ROOT / "programs", work / "programs")
     folder = work / "my-programs"
+    folder.mkdir()  # a folder named by --dir must exist (only the default one is created)
     env = dict(os.environ, XDG_DATA_HOME=str(work / "data"),
                PATH=f"{Path(sys.executable).parent}{os.pathsep}{os.environ.get('PATH', '')}")
     results = []

@@ -25,7 +25,7 @@ from typing import TextIO
 from er50hmi.motion import commands as mc
 from er50hmi.motion.cell import Cell
 from er50hmi.motion.status import ReplyKind
-from er50hmi.program.compiler import compile_program
+from er50hmi.program.compiler import MAX_PROGRAM_BYTES, compile_program, program_size_message
 from er50hmi.program.diagnostics import Severity, plural
 from er50hmi.program.executor import Executor, RunState
 from er50hmi.program.files import ProgramFileError, decode_program
@@ -58,14 +58,14 @@ def run_program(path: str, *, fast: bool = False, record: str | None = None,
         print(text, file=stream if out is not None else sys.stderr, flush=True)
 
     try:
-        data = Path(path).read_bytes()
+        data = _read_program(path)
         text, _ = decode_program(data, path)
     except OSError as exc:
         fail(f"er50hmi run: cannot read {path}: {exc.strerror or exc}")
         return RunResult(1, 0.0, 0.0, None, "unreadable")
     except ProgramFileError as exc:
         fail(f"er50hmi run: {exc}")
-        return RunResult(1, 0.0, 0.0, None, "not UTF-8")
+        return RunResult(1, 0.0, 0.0, None, "not a program file")
     problem = output_problem(path, {"--record": record, "--report": report_md,
                                     "--plot": plot_png})
     if problem is not None:
@@ -187,6 +187,23 @@ def run_program(path: str, *, fast: bool = False, record: str | None = None,
     say(f"done: {robot_s:.3f} s of robot time in {wall:.1f} s wall time"
         + ("" if code == 0 else f" (exit {code})"))
     return RunResult(code, wall, robot_s, report, message)
+
+
+def _read_program(path: str) -> bytes:
+    """The bytes of a regular file of at most the compiler's size limit.
+
+    A FIFO would block the read forever and ``/dev/zero`` would fill the memory,
+    so only a regular file is read, and only as far as the limit.
+    """
+    fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+    with open(fd, "rb") as f:  # a folder: IsADirectoryError here
+        st = os.fstat(f.fileno())
+        if not stat.S_ISREG(st.st_mode):
+            raise ProgramFileError(f"cannot read {path}: not a regular file")
+        data = f.read(MAX_PROGRAM_BYTES + 1)
+    if len(data) > MAX_PROGRAM_BYTES:
+        raise ProgramFileError(program_size_message(path, max(st.st_size, len(data))))
+    return data
 
 
 def _stop_on_path(ex: Executor) -> None:

@@ -36,7 +36,7 @@ from typing import Any
 
 import numpy as np
 
-# ---- bounds (documented in docs/motion.md; the program compiler imports them) -------
+# ---- bounds (validate() applies them; the program compiler imports them) ----------
 # Names of frames and tools: what fits a button and a status line.
 NAME_MAX_LEN = 64
 # A recording path: Linux PATH_MAX.

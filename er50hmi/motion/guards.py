@@ -3,7 +3,10 @@
 The worker enforces them before it accepts a command; the HMI calls the same
 functions to enable its buttons and to write the disabled tooltip. Each
 returns a :class:`Verdict` that is truthy when allowed and carries the reason
-when not.
+when not. A command that makes no sense in the current state (power on while
+on, off while off, reset with nothing to reset, the mode it is already in) is
+refused here, so it disturbs nothing. Whether the fields are well formed is
+:func:`er50hmi.motion.commands.validate`'s business, checked before any guard.
 """
 
 from __future__ import annotations
@@ -44,6 +47,7 @@ def _common(s: Status) -> Verdict | None:
 # power stage is off; a drive in fault is not counted: Power off still settles
 # what the others do after a reset.
 _DRIVE_OFF = ("switch on disabled", "not ready to switch on")
+_DRIVE_ENABLED = "operation enabled"
 
 
 def can_power(s: Status, on: bool) -> Verdict:
@@ -178,4 +182,77 @@ def can_resume(s: Status) -> Verdict:
 
 
 def can_estop(s: Status) -> Verdict:
+    return OK
+
+
+# ---- settings the worker holds (the same answers as its handlers give) -------------------
+def _busy(s: Status) -> bool:
+    """Something moves, brakes, is queued or is being planned."""
+    return s.moving or bool(s.queued) or bool(s.active_command)
+
+
+def can_select_tool(s: Status, name: str) -> Verdict:
+    if s.controller_lost:
+        return _no("controller lost: the motion process is not running")
+    if name not in s.tools:
+        return _no(f"no tool {name!r} (known: {', '.join(s.tools)})")
+    if _busy(s):
+        return _no("the tool can only change at standstill with no motion queued")
+    return OK
+
+
+def can_select_frame(s: Status, name: str) -> Verdict:
+    """The frame Cartesian jog uses; a running jog keeps its frame."""
+    if s.controller_lost:
+        return _no("controller lost: the motion process is not running")
+    if name not in s.frames:
+        return _no(f"no frame {name!r} (known: {', '.join(s.frames)})")
+    if s.active_command.startswith("Jog"):
+        return _no("the jog frame cannot change during a jog")
+    return OK
+
+
+def can_define_frame(s: Status, name: str, kind: str) -> Verdict:
+    """Replacing the active tool changes what the TCP means: only at standstill."""
+    if s.controller_lost:
+        return _no("controller lost: the motion process is not running")
+    if kind == "tool" and name == s.tool and _busy(s):
+        return _no("the active tool cannot change while moving")
+    return OK
+
+
+def can_release_stop(s: Status) -> Verdict:
+    if s.controller_lost:
+        return _no("controller lost: the motion process is not running")
+    if not s.stop_held:
+        return _no("no stop is held")
+    return OK
+
+
+def can_start_recording(s: Status) -> Verdict:
+    if s.controller_lost:
+        return _no("controller lost: the motion process is not running")
+    if s.recording:
+        return _no(f"already recording to {s.recording}")
+    return OK
+
+
+def can_stop_recording(s: Status) -> Verdict:
+    if s.controller_lost:
+        return _no("controller lost: the motion process is not running")
+    if not s.recording:
+        return _no("not recording")
+    return OK
+
+
+def can_set_compensation(s: Status, enabled: bool) -> Verdict:
+    """The coupling compensation maps joints to counts: changing it under enabled
+    drives would make the setpoints jump."""
+    if s.controller_lost:
+        return _no("controller lost: the motion process is not running")
+    if any(d == _DRIVE_ENABLED for d in s.drive_states):
+        return _no("switch the power off before changing the coupling compensation "
+                   "(the setpoints would jump)")
+    if s.compensation is enabled:
+        return _no(f"the coupling compensation is already {'on' if enabled else 'off'}")
     return OK

@@ -218,3 +218,15 @@ def test_a_command_built_past_its_constructor_is_still_checked() -> None:
         assert cell.call(cmd) == Reply(cmd.id, ReplyKind.REJECTED, "Dwell.seconds: must be a "
                                        "finite number in 0..3600 s, got nan", "Dwell")
         assert_healthy(cell)
+
+
+@pytest.mark.xfail(strict=True, reason="needs worker change: _on_SetCompensation asks "
+                   "guards.can_set_compensation() (it re-reads the feedback and re-seats the "
+                   "setpoint even when nothing changes)")
+def test_set_compensation_to_what_it_already_is_is_refused() -> None:
+    with sim_cell() as cell:
+        same = c.SetCompensation(enabled=True)
+        assert cell.call(same) == Reply(same.id, ReplyKind.REJECTED,
+                                        "the coupling compensation is already on",
+                                        "SetCompensation")
+        assert cell.status().compensation

@@ -192,3 +192,65 @@ def test_power_off_while_braking_is_refused() -> None:
     # Once it stands still (the stop held, the E-stop ramp over) power off is fine.
     assert guards.can_power(replace(stopping, active_command=""), False)
     assert guards.can_power(ESTOP, False)
+
+
+# ---- tools, frames, stop, recording, compensation ------------------------------------------
+TOOLED = replace(AUTO, tools=("flange", "gripper"), frames=("base", "tool", "table"))
+
+
+def test_can_select_tool_only_known_ones_at_standstill() -> None:
+    assert guards.can_select_tool(TOOLED, "gripper")
+    refused(guards.can_select_tool(TOOLED, "torch"), "no tool 'torch'", "flange, gripper")
+    busy = replace(TOOLED, group_state=GroupState.MOVING, active_command="MoveJ")
+    refused(guards.can_select_tool(busy, "gripper"), "standstill")
+    refused(guards.can_select_tool(replace(TOOLED, queued=1), "gripper"), "no motion queued")
+    # Braking after an error stop: the TCP still moves.
+    refused(guards.can_select_tool(replace(ERROR, active_command="EStop", tools=TOOLED.tools),
+                                   "gripper"), "standstill")
+
+
+def test_can_select_frame_known_ones_and_never_during_a_jog() -> None:
+    assert guards.can_select_frame(TOOLED, "table")
+    assert guards.can_select_frame(replace(TOOLED, group_state=GroupState.MOVING,
+                                           active_command="MoveL"), "base")
+    refused(guards.can_select_frame(TOOLED, "desk"), "no frame 'desk'", "base, tool, table")
+    refused(guards.can_select_frame(replace(JOGGING, frames=TOOLED.frames), "table"),
+            "during a jog")
+
+
+def test_can_define_frame_replaces_the_active_tool_only_at_standstill() -> None:
+    assert guards.can_define_frame(TOOLED, "flange", "tool")
+    assert guards.can_define_frame(MOVING, "gripper", "tool")
+    assert guards.can_define_frame(MOVING, "flange", "user")
+    refused(guards.can_define_frame(MOVING, "flange", "tool"), "active tool", "moving")
+
+
+def test_can_release_stop_only_a_held_one() -> None:
+    assert guards.can_release_stop(STOPPING)
+    refused(guards.can_release_stop(READY), "no stop is held")
+
+
+def test_can_start_and_stop_recording() -> None:
+    rec = replace(READY, recording="/tmp/a.csv")
+    assert guards.can_start_recording(READY)
+    refused(guards.can_start_recording(rec), "already recording to /tmp/a.csv")
+    assert guards.can_stop_recording(rec)
+    refused(guards.can_stop_recording(READY), "not recording")
+
+
+def test_can_set_compensation_only_unpowered_and_to_the_other_value() -> None:
+    enabled = replace(READY, drive_states=("operation enabled",) * 6)
+    refused(guards.can_set_compensation(enabled, False), "switch the power off")
+    assert guards.can_set_compensation(OFF, False)
+    refused(guards.can_set_compensation(OFF, True), "already on")
+    refused(guards.can_set_compensation(replace(OFF, compensation=False), False), "already off")
+
+
+def test_every_guard_refuses_when_the_controller_is_lost() -> None:
+    lost = replace(TOOLED, controller_lost=True, stop_held=True, recording="/tmp/a.csv",
+                   drive_states=OFF.drive_states)
+    for verdict in (guards.can_select_tool(lost, "gripper"), guards.can_select_frame(lost, "base"),
+                    guards.can_define_frame(lost, "x", "user"), guards.can_release_stop(lost),
+                    guards.can_start_recording(lost), guards.can_stop_recording(lost),
+                    guards.can_set_compensation(lost, False), guards.can_power(lost, False)):
+        refused(verdict, "controller lost")

@@ -45,8 +45,8 @@ from er50hmi.kinematics.orientation import matrix_to_pose
 from er50hmi.motion.path import ArcPath, LinePath, PathError, PathFailure, check_path
 from er50hmi.motion.planner import MOVEJ_SPEED_MAX_PERCENT
 from er50hmi.program import geometry as geo
-from er50hmi.program.diagnostics import Diagnostic, Severity, sort_key
-from er50hmi.program.lexer import CANONICAL, STATEMENT_KEYWORDS, shown_number, split_lines
+from er50hmi.program.diagnostics import DIAGNOSTICS_PER_KIND, Diagnostic, Severity, sort_key
+from er50hmi.program.lexer import CANONICAL, STATEMENT_KEYWORDS, shown, split_lines
 from er50hmi.program.model import (
     CompileResult,
     Joints,
@@ -89,8 +89,6 @@ JOINT_TOL_DEG = 0.01
 # ---- limits of the language (docs/language.md, "Limits") ------------------------------
 # Larger program text is refused before it is parsed (time and memory stay bounded).
 MAX_PROGRAM_BYTES = 1_048_576
-# Diagnostics of one kind listed before a single "... and N more" stands for the rest.
-DIAGNOSTICS_PER_KIND = 100
 # |x|, |y|, |z| of a pose: far beyond any arm's reach, small enough that the
 # kinematics and the path geometry (squares of distances) stay finite.
 POSE_POSITION_LIMIT_MM = 100_000.0
@@ -170,11 +168,11 @@ def _fmt(values: Sequence[float], digits: int = 3) -> str:
 
 def _describe(node: Arg) -> str:
     if isinstance(node, Num):
-        return f"number {shown_number(node.text)}"
+        return f"number {shown(node.text)}"
     if isinstance(node, Name):
-        return f"name '{node.text}'"
+        return f"name '{shown(node.text)}'"
     if isinstance(node, Str):
-        return f'string "{node.text}"'
+        return f'string "{shown(node.text)}"'
     if isinstance(node, Tup):
         return f"a list of {len(node.items)} values in ( )"
     if isinstance(node, Lst):
@@ -366,7 +364,7 @@ class _Compiler:
         return default
 
     def _unknown_tool(self, span: Span, name: str, what: str) -> None:
-        msg = f"{what}unknown tool '{name}'"
+        msg = f"{what}unknown tool '{shown(name)}'"
         if self.room("unknown tool"):
             guess = suggest(name, list(self.tools))
             if guess:
@@ -436,7 +434,7 @@ class _Compiler:
                 ok = False
             elif limits and abs(item.value) > limits[i][1]:
                 name, bound, unit = limits[i]
-                self.at(item.span, f"{what} {i + 1} ({name}) is {shown_number(item.text)} "
+                self.at(item.span, f"{what} {i + 1} ({name}) is {shown(item.text)} "
                                    f"{unit}, outside -{_num(bound)} .. {_num(bound)} {unit}",
                         kind="number out of range")
                 ok = False
@@ -471,12 +469,12 @@ class _Compiler:
             return None  # the scanner said the number is too large
         if node.value <= 0.0:
             self.at(node.span, f"MoveJ speed must be above 0 %, got "
-                               f"{shown_number(node.text)}", kind="speed")
+                               f"{shown(node.text)}", kind="speed")
             return None
         if node.value > MOVEJ_SPEED_MAX_PERCENT:
             self.at(node.span, f"MoveJ speed must be at most {_num(MOVEJ_SPEED_MAX_PERCENT)} % "
                                f"(of the maximum joint speeds), got "
-                               f"{shown_number(node.text)} %", kind="speed")
+                               f"{shown(node.text)} %", kind="speed")
             return None
         return node.value
 
@@ -493,14 +491,14 @@ class _Compiler:
         if not math.isfinite(v):
             return None  # the scanner said the number is too large
         if v <= 0.0:
-            self.at(node.span, f"{what} must be above 0 mm/s, got {shown_number(node.text)}",
+            self.at(node.span, f"{what} must be above 0 mm/s, got {shown(node.text)}",
                     kind="speed")
             return None
         # The planner refuses the same: 0 < speed <= the robot file's maximum TCP speed.
         vmax = self.cart.max_tcp_speed_mm_s
         if v > vmax:
-            shown = _num(v) if v < 1e9 else shown_number(node.text)
-            self.at(node.span, f"{what} {shown} mm/s is above the robot's maximum TCP "
+            written = _num(v) if v < 1e9 else shown(node.text)
+            self.at(node.span, f"{what} {written} mm/s is above the robot's maximum TCP "
                                f"speed of {_num(vmax)} mm/s", kind="speed")
             return None
         if v > self.manual_cap:
@@ -516,7 +514,7 @@ class _Compiler:
         p = self.points.get(name)
         if p is None:
             if name not in self.broken_points:
-                msg = f"undefined point '{name}'"
+                msg = f"undefined point '{shown(name)}'"
                 if self.room("undefined point"):
                     if self._point_index is None:  # all points are declared by now
                         self._point_index = NameIndex([*self.points, *self.broken_points])
@@ -571,6 +569,10 @@ class _Compiler:
         parsed = parse(self.source)
         for issue in parsed.issues:
             self.add(issue.line, issue.col, issue.message, Severity(issue.severity), issue.kind)
+        for kind, severity, count, line, col in parsed.omitted:
+            key = (kind, Severity(severity))
+            self._kind_count[key] = self._kind_count.get(key, 0) + count
+            self._first_omitted.setdefault(key, (line, col))
         items = parsed.items
         for item in items:
             if isinstance(item, PointSyntax):
@@ -1017,13 +1019,13 @@ class _Compiler:
             self.steps.append(None)
             return
         if seconds < 0.0:
-            self.at(node.span, f"Wait time must be 0 s or more, got {shown_number(node.text)}",
+            self.at(node.span, f"Wait time must be 0 s or more, got {shown(node.text)}",
                     kind="wait time")
             self.steps.append(None)
             return
         if seconds > WAIT_MAX_S:
             self.at(node.span, f"Wait time must be at most {_num(WAIT_MAX_S)} s (one day), got "
-                               f"{shown_number(node.text)}", kind="wait time")
+                               f"{shown(node.text)}", kind="wait time")
             self.steps.append(None)
             return
         self.steps.append(Wait(c.span.line, c.span.col, seconds))
@@ -1048,13 +1050,13 @@ class _Compiler:
                 ok = False  # the scanner said the number is too large
             elif (not isinstance(node, Num) or node.unit or node.value < 0
                     or node.value != math.floor(node.value)):
-                shown = shown_number(node.text) if isinstance(node, Num) else _describe(node)
+                written = shown(node.text) if isinstance(node, Num) else _describe(node)
                 self.at(node.span, f"Jump repeat count must be a whole number 0 or more, "
-                                   f"got {shown}", kind="jump count")
+                                   f"got {written}", kind="jump count")
                 ok = False
             elif node.value > JUMP_REPEAT_MAX:
                 self.at(node.span, f"Jump repeat count must be at most {JUMP_REPEAT_MAX:,}, got "
-                                   f"{shown_number(node.text)}", kind="jump count")
+                                   f"{shown(node.text)}", kind="jump count")
                 ok = False
             else:
                 repeat = int(node.value)
@@ -1095,7 +1097,7 @@ class _Compiler:
         for pj in self.jumps:
             info = self.labels.get(pj.label.text)
             if info is None:
-                msg = f"undefined label '{pj.label.text}'"
+                msg = f"undefined label '{shown(pj.label.text)}'"
                 if self.room("undefined label"):
                     index = index or NameIndex(self.labels)
                     guess = index.suggest(pj.label.text)

@@ -4,6 +4,8 @@ Owns :class:`Diagnostic` (file, line, column, message, severity) and its
 text form ``file:line:col: severity: message`` followed by the source line
 and a caret under the column. Lines and columns are 1-based and count
 characters (a UTF-8 BOM is not a column; a Chinese character is one column).
+A source line longer than :data:`SHOWN_LINE_CHARS` is shown as a window
+around the column, so printing stays fast on a 1 MB line.
 """
 
 from __future__ import annotations
@@ -21,6 +23,12 @@ class Severity(StrEnum):
 
 
 _RANK = {Severity.ERROR: 0, Severity.WARNING: 1, Severity.NOTE: 2}
+# Diagnostics of one kind listed before a single "... and N more" stands for the rest
+# (the parser and the compiler both keep to it, so 20,000 of them cost 100).
+DIAGNOSTICS_PER_KIND = 100
+# Longer source lines are cut to a window of this many characters around the column.
+SHOWN_LINE_CHARS = 160
+_ELLIPSIS = "..."
 
 
 @dataclass(frozen=True)
@@ -46,11 +54,26 @@ class Diagnostic:
         """The header, then the source line and a caret under the column."""
         if not self.source_line:
             return self.header()
-        text = self.source_line.rstrip("\r\n")
-        return f"{self.header()}\n{text}\n{caret_line(text, self.col)}"
+        text, col = shown_window(self.source_line.rstrip("\r\n"), self.col)
+        return f"{self.header()}\n{text}\n{caret_line(text, col)}"
 
     def __str__(self) -> str:
         return self.header()
+
+
+def shown_window(text: str, col: int) -> tuple[str, int]:
+    """``text`` cut to about :data:`SHOWN_LINE_CHARS` around ``col``, and the column in it."""
+    if len(text) <= SHOWN_LINE_CHARS:
+        return text, col
+    start = max(0, min(col - 1 - SHOWN_LINE_CHARS // 2, len(text) - SHOWN_LINE_CHARS))
+    end = start + SHOWN_LINE_CHARS
+    shown = text[start:end]
+    if start > 0:
+        shown = _ELLIPSIS + shown
+        col = col - start + len(_ELLIPSIS)
+    if end < len(text):
+        shown += _ELLIPSIS
+    return shown, col
 
 
 def caret_line(text: str, col: int) -> str:

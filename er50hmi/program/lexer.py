@@ -59,12 +59,18 @@ _MASTER = re.compile(
     r"|(?P<string>\"[^\"\r\n]*\"?)"
     r"|(?P<punct>[()\[\],;:=])"
     r"|(?P<wide>[（）［］【】，；：＝、])"
-    r"|(?P<bad>.)"
+    # A run of characters none of the above can start: one diagnostic, one match
+    # (a 1 MB line of '@' must not cost a million of either).
+    r"|(?P<bad>(?:(?![ \t\f\v\ufeff\u00a0\u3000\r\n#\"()\[\],;:=（）［］【】，；：＝、]|//"
+    r"|[+-]?\.?[0-9]|[^\W\d])(?s:.))+)"
 )
 NUMBER_RE = re.compile(rf"(?P<value>{_NUMBER_BODY}){_UNIT}")
 _LINE_END = re.compile(r"\r\n|\r|\n")
-# Number text longer than this is shortened in messages (a 1 MB number stays readable).
-SHOWN_NUMBER_CHARS = 24
+# Names and numbers longer than this are shortened in messages (a 1 MB name stays readable).
+SHOWN_CHARS = 40
+# A statement has at most about 60 tokens; after this many without a ';' the scanner
+# skips to the next ';' (a 1 MB line of '(' costs no million tokens).
+MAX_TOKENS_WITHOUT_SEMI = 10_000
 
 
 def split_lines(text: str) -> list[str]:
@@ -84,11 +90,11 @@ def line_col(text: str, offset: int) -> tuple[int, int]:
     return line, max(col, 1)
 
 
-def shown_number(text: str) -> str:
-    """A number's text for a message, shortened when it is very long."""
-    if len(text) <= SHOWN_NUMBER_CHARS:
+def shown(text: str) -> str:
+    """A name's or number's text for a message, shortened when it is very long."""
+    if len(text) <= SHOWN_CHARS:
         return text
-    return f"{text[:SHOWN_NUMBER_CHARS - 4]}... ({len(text):,} characters)"
+    return f"{text[:SHOWN_CHARS - 20]}... ({len(text):,} characters)"
 
 
 @dataclass(frozen=True)
@@ -130,6 +136,15 @@ def _char_name(ch: str) -> str:
     return f"U+{ord(ch):04X}" + (f" {name}" if name else "")
 
 
+def _unexpected(run: str) -> str:
+    first = _char_name(run[0])
+    if len(run) == 1:
+        return f"unexpected character {first}"
+    if run.count(run[0]) == len(run):
+        return f"unexpected character {first}, {len(run):,} times in a row"
+    return f"{len(run):,} unexpected characters, from {first} on"
+
+
 def tokenize(text: str) -> Lexed:
     """Scan ``text`` into tokens; never raises."""
     tokens: list[Token] = []
@@ -142,24 +157,45 @@ def tokenize(text: str) -> Lexed:
         line_start = 1
     append = tokens.append
     keyword_type = _KEYWORD_TYPE
-    for m in _MASTER.finditer(text):
+    match = _MASTER.match
+    pos = 0
+    size = len(text)
+    since_semi = 0
+    while pos < size:
+        m = match(text, pos)
+        if m is None:  # cannot happen: "bad" takes any character the others do not
+            pos += 1
+            continue
         kind = m.lastgroup
         start = m.start()
+        pos = end = m.end()
         if kind == "ws":
             continue
         if kind == "nl":
             line += 1
-            line_start = m.end()
+            line_start = end
             continue
-        end = m.end()
-        value = m.group()
         col = start - line_start + 1
+        if since_semi >= MAX_TOKENS_WITHOUT_SEMI and kind != "comment":
+            # Far beyond any statement: skip to the next ';' without making tokens.
+            semi = text.find(";", start)
+            stop = size if semi < 0 else semi
+            issues.append(LexIssue(line, col, f"more than {MAX_TOKENS_WITHOUT_SEMI:,} tokens "
+                                              f"without a ';': the text up to the next ';' is "
+                                              f"skipped", "too many tokens"))
+            for nl in _LINE_END.finditer(text, start, stop):
+                line += 1
+                line_start = nl.end()
+            pos = stop
+            since_semi = 0
+            continue
+        value = m.group()
         if kind == "name":
             ttype = keyword_type.get(value.lower(), "NAME")
         elif kind == "number":
             ttype = "NUMBER"
             if not math.isfinite(parse_number(value)[0]):
-                issues.append(LexIssue(line, col, f"number {shown_number(value)} is out of range "
+                issues.append(LexIssue(line, col, f"number {shown(value)} is out of range "
                                                   f"(numbers must be within ±1.8e308)",
                                        "number out of range"))
         elif kind == "punct":
@@ -182,8 +218,9 @@ def tokenize(text: str) -> Lexed:
             ttype = _PUNCT_TYPE[ascii_twin]
             value = ascii_twin
         else:
-            issues.append(LexIssue(line, col, f"unexpected character {_char_name(value)}"))
+            issues.append(LexIssue(line, col, _unexpected(value)))
             continue
+        since_semi = 0 if ttype == "SEMI" else since_semi + 1
         append(Token(ttype, value, start, line, col, line, col + (end - start), end))
     return Lexed(tokens, comments, issues)
 

@@ -24,8 +24,7 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
-import itertools
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from functools import cache
 
@@ -33,11 +32,13 @@ from lark import Lark, Token, Transformer
 from lark.exceptions import UnexpectedInput
 from lark.lexer import Lexer
 
+from er50hmi.program.diagnostics import DIAGNOSTICS_PER_KIND
 from er50hmi.program.lexer import (
     CANONICAL,
     STATEMENT_KEYWORDS,
     Chunk,
     parse_number,
+    shown,
     split_statements,
     tokenize,
 )
@@ -69,6 +70,9 @@ joints: JOINTS tup
 """
 
 STATEMENT_TYPES = frozenset(STATEMENT_KEYWORDS)
+# The longest statement (MoveC with three pose literals) has about 60 tokens;
+# a longer one is refused unparsed, so one huge line cannot cost seconds.
+MAX_STATEMENT_TOKENS = 1_000
 
 
 # ---- syntax tree -------------------------------------------------------------------
@@ -176,6 +180,8 @@ class SyntaxIssue:
 class Parsed:
     items: tuple[Item, ...]
     issues: tuple[SyntaxIssue, ...]
+    # Issues over the per-kind cap, counted only: (kind, severity, count, line, col of the first).
+    omitted: tuple[tuple[str, str, int, int, int], ...] = ()
 
     @property
     def statement_count(self) -> int:
@@ -289,11 +295,11 @@ _EXPECTED_ORDER = list(_EXPECTED_NAMES)
 
 def describe_token(tok: Token) -> str:
     if tok.type == "NAME":
-        return f"name '{tok}'"
+        return f"name '{shown(str(tok))}'"
     if tok.type == "NUMBER":
-        return f"number {tok}"
+        return f"number {shown(str(tok))}"
     if tok.type == "STRING":
-        return f"string {tok}"
+        return f"string {shown(str(tok))}"
     if tok.type == "$END":
         return "end of statement"
     return f"'{tok}'"
@@ -362,7 +368,7 @@ class NameIndex:
 
 def unknown_statement_message(word: str) -> str:
     guess = suggest(word, list(STATEMENT_KEYWORDS.values()))
-    msg = f"unknown statement '{word}'"
+    msg = f"unknown statement '{shown(word)}'"
     if guess:
         msg += f"; did you mean {guess}?"
     return msg
@@ -382,6 +388,12 @@ def _acceptable(exc: UnexpectedInput) -> set[str]:
         except Exception:
             pass
     return set(getattr(exc, "expected", ()) or ())
+
+
+def _from(toks: list[Token], start: int, stop: int) -> Iterator[Token]:
+    """toks[start:stop] without copying, and without skipping ``start`` items first
+    (which ``itertools.islice`` does: quadratic over a long chunk)."""
+    return (toks[i] for i in range(start, stop))
 
 
 def _after(tok: Token) -> tuple[int, int]:
@@ -407,11 +419,26 @@ class _ChunkParser:
     def __init__(self) -> None:
         self.items: list[Item] = []
         self.issues: list[SyntaxIssue] = []
+        self.counts: dict[tuple[str, str], int] = {}
+        self.first_omitted: dict[tuple[str, str], tuple[int, int]] = {}
         self.parser = _parser()
+
+    def room(self, kind: str, severity: str = "error") -> bool:
+        return self.counts.get((kind, severity), 0) < DIAGNOSTICS_PER_KIND
 
     def issue(self, line: int, col: int, message: str, severity: str = "error",
               kind: str = "syntax error") -> None:
-        self.issues.append(SyntaxIssue(line, col, message, severity, kind))
+        key = (kind, severity)
+        n = self.counts.get(key, 0)
+        self.counts[key] = n + 1
+        if n < DIAGNOSTICS_PER_KIND:
+            self.issues.append(SyntaxIssue(line, col, message, severity, kind))
+        else:
+            self.first_omitted.setdefault(key, (line, col))
+
+    def omitted(self) -> tuple[tuple[str, str, int, int, int], ...]:
+        return tuple((kind, sev, self.counts[(kind, sev)] - DIAGNOSTICS_PER_KIND, line, col)
+                     for (kind, sev), (line, col) in self.first_omitted.items())
 
     def missing_semi(self, last: Token) -> None:
         line, col = _after(last)
@@ -440,10 +467,12 @@ class _ChunkParser:
             first = toks[j]
             if first.type not in STATEMENT_TYPES:
                 if first.type == "NAME" and j + 1 < n and toks[j + 1].type == "_EQUAL":
-                    msg = (f"unknown statement '{first}'; a point declaration starts with "
-                           f"Point: Point {first} = (x, y, z, a, b, c) ...")
+                    msg = (f"unknown statement '{shown(str(first))}'; a point declaration "
+                           f"starts with Point: Point {shown(str(first))} = (x, y, z, a, b, c) "
+                           f"...")
                 elif first.type == "NAME":
-                    msg = unknown_statement_message(str(first))
+                    msg = (unknown_statement_message(str(first))
+                           if self.room("unknown statement") else "")
                 else:
                     msg = (f"a statement starts with a keyword such as MoveJ, MoveL or Wait, "
                            f"not {describe_token(first)}")
@@ -451,6 +480,19 @@ class _ChunkParser:
                            kind="unknown statement")
                 i = self._resume(toks, j + 1, j)
                 continue
+            if n - j > MAX_STATEMENT_TOKENS:
+                nxt = _next_statement_on_new_line(toks, j + 1)
+                end = nxt if nxt is not None else n
+                if end - j > MAX_STATEMENT_TOKENS:
+                    self.issue(first.line, first.column,  # type: ignore[arg-type]
+                               f"{self._kind_prefix(first)}the statement is too long: "
+                               f"{end - j:,} tokens (at most {MAX_STATEMENT_TOKENS:,}); it was "
+                               f"not parsed", kind="statement too long")
+                    self.items.append(BadStatement(_tok_span(first, toks[end - 1])))
+                    if nxt is not None:
+                        self.missing_semi(toks[nxt - 1])
+                    i = end
+                    continue
             i = self._statement(chunk, toks, j)
 
     def _resume(self, toks: list[Token], k: int, start: int) -> int:
@@ -466,7 +508,7 @@ class _ChunkParser:
     def _statement(self, chunk: Chunk, toks: list[Token], j: int) -> int:
         n = len(toks)
         try:
-            item = self.parser.parse(itertools.islice(toks, j, None))  # type: ignore[arg-type]
+            item = self.parser.parse(_from(toks, j, len(toks)))  # type: ignore[arg-type]
         except UnexpectedInput as exc:
             return self._recover(chunk, toks, j, exc)
         self._add(item, chunk.semi)
@@ -485,7 +527,23 @@ class _ChunkParser:
     def _recover(self, chunk: Chunk, toks: list[Token], j: int, exc: UnexpectedInput) -> int:
         n = len(toks)
         tok: Token | None = getattr(exc, "token", None)
-        expected = _acceptable(exc)
+        k = n
+        if tok is not None and tok.type != "$END":
+            k = next((i for i in range(j, n) if toks[i].start_pos == tok.start_pos), n)
+            # A statement that parses up to a new line or the next statement lacks its
+            # ';' (asked first: the exact expected set below is the costly part).
+            if 0 < k - j < n - j and (tok.line > toks[k - 1].end_line  # type: ignore[operator]
+                                      or (_starts_statement(toks, k) and k - j > 1)):
+                try:
+                    item = self.parser.parse(_from(toks, j, k))  # type: ignore[arg-type]
+                except UnexpectedInput:
+                    item = None
+                if item is not None:
+                    self._add(item, None)
+                    self.missing_semi(toks[k - 1])
+                    return k
+        # Over the cap the message is only counted: skip the costly exact expected set.
+        expected = _acceptable(exc) if self.room("syntax error") else set()
         prefix = self._kind_prefix(toks[j])
         if toks[j].type == "POINT" and "TOOL" in expected:
             expected = (expected - {"TOOL"}) | {"TOOL_CLAUSE"}
@@ -501,22 +559,10 @@ class _ChunkParser:
                                   f"{describe_expected(expected)} {where}")
             self.bad(toks[j:])
             return n
-        k = next((i for i in range(j, n) if toks[i].start_pos == tok.start_pos), n)
         if k >= n:
             self.issue(tok.line, tok.column, f"{prefix}unexpected {describe_token(tok)}")  # type: ignore[arg-type]
             self.bad(toks[j:])
             return n
-        new_line = tok.line > toks[k - 1].end_line  # type: ignore[operator]
-        if "$END" in expected and k > j and (
-                new_line or (_starts_statement(toks, k) and k - j > 1)):
-            try:
-                item = self.parser.parse(itertools.islice(toks, j, k))  # type: ignore[arg-type]
-            except UnexpectedInput:
-                item = None
-            if item is not None:
-                self._add(item, None)
-                self.missing_semi(toks[k - 1])
-                return k
         msg = f"{prefix}unexpected {describe_token(tok)}; expected {describe_expected(expected)}"
         if tok.type == "NAME":
             words = [_EXPECTED_NAMES[e].strip("'") for e in expected
@@ -533,7 +579,7 @@ def parse(text: str) -> Parsed:
     lexed = tokenize(text)
     p = _ChunkParser()
     for li in lexed.issues:
-        p.issue(li.line, li.col, li.message)
+        p.issue(li.line, li.col, li.message, kind=li.kind)
     for chunk in split_statements(lexed.tokens):
         p.chunk(chunk)
-    return Parsed(tuple(p.items), tuple(p.issues))
+    return Parsed(tuple(p.items), tuple(p.issues), p.omitted())

@@ -176,9 +176,11 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--fast", action="store_true",
                      help="simulated time, as fast as the CPU allows (default: real time)")
     run.add_argument("--record", metavar="CSV", help="record every cycle to this CSV file")
-    run.add_argument("--report", metavar="MD", help="write the accuracy report (Markdown)")
+    run.add_argument("--report", metavar="MD",
+                     help="write the accuracy report (Markdown) and print its figures")
     run.add_argument("--plot", metavar="IMAGE",
-                     help="write a 3D plot of the TCP path (.png, .pdf, .svg, ...)")
+                     help="write a 3D plot of the TCP path (.png, .pdf, .svg, ...) and print "
+                          "the accuracy figures")
     run.add_argument("--period-ms", type=_period, default=2.0, metavar="MS",
                      help="cycle period, 1..8 ms (default 2)")
 

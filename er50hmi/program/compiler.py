@@ -134,9 +134,11 @@ def compile_program(source: str, file: str = "<program>", robot: Robot | None = 
         return CompileResult(False, tuple(sorted(dict.fromkeys(diags), key=sort_key)), None)
 
 
-def program_size_message(file: str, size: int) -> str:
-    return (f"{file} is {size:,} bytes, larger than the limit of {MAX_PROGRAM_BYTES:,} bytes "
-            f"(1 MiB) for a program: it was not checked; split it into smaller programs")
+def program_size_message(file: str, size: int, exact: bool = True) -> str:
+    """Why a program is refused unparsed; ``exact=False``: at least ``size`` bytes."""
+    what = f"{size:,} bytes" if exact else f"more than {MAX_PROGRAM_BYTES:,} bytes"
+    return (f"{file} is {what}, larger than the limit of {MAX_PROGRAM_BYTES:,} bytes (1 MiB) "
+            f"for a program: it was not checked; split it into smaller programs")
 
 
 def _size_problem(source: str, file: str) -> Diagnostic | None:

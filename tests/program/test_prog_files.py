@@ -18,7 +18,7 @@ from er50hmi.program import ProgramFileError, ProgramStore
 
 @pytest.fixture
 def store(tmp_path: Path) -> ProgramStore:
-    return ProgramStore(tmp_path / "programs", seed_examples=False)
+    return ProgramStore(tmp_path / "programs", seed_examples=False, create=True)
 
 
 def test_default_folder_is_seeded_with_the_examples(tmp_path: Path,

@@ -43,17 +43,21 @@ What is judged
 - No setpoint jump: every recorded cycle (the whole run is recorded to CSV,
   one file per activity, analysed and deleted), each joint's commanded change
   is at most its max speed x period x ``STEP_TOLERANCE``, except a setpoint that
-  takes the actual position of a standing axis (a drive that is off holds its
-  actual position: counted as ``setpoint_snaps``); from each ErrorStop to
-  standstill no joint's commanded speed grows.
+  takes the actual position of an axis that did not make the step itself (a
+  drive that is off holds its actual position, e.g. after a load dragged it:
+  counted as ``setpoint_snaps``); from each ErrorStop to standstill no joint's
+  commanded speed grows (``stop_ramp_violations``).
 - Reset: after the stop, with the cause cleared, Reset brings the group to
   Disabled or Standby, and nothing moves: the commanded and actual joints
   before and after agree within ``RESET_STILL_DEG`` and no recorded cycle
   around the reset moves.
 - No joint leaves its range, commanded or actual, in any recorded cycle.
-- Memory: RSS (``/proc/self/statm``) and the largest tracemalloc growth by
-  line, both from the end of the first quarter of the run to its end; threads:
-  ``threading.active_count()`` at the end is not above the start.
+- Memory: RSS (``/proc/self/statm``, net of tracemalloc's own memory), the
+  largest tracemalloc growth by line and the collector's object count, from
+  the end of the first quarter of the run (``growth_from_s``) to its end;
+  threads: ``threading.active_count()`` at the end is not above the start.
+- Unexpected error events (any error stop not caused by an injected fault,
+  a planner bug, a worker crash) are counted in ``unexpected_errors``.
 
 Why a cycle gate
 ----------------
@@ -74,6 +78,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import gc
 import math
 import os
 import random
@@ -84,7 +89,7 @@ import threading
 import time
 import tracemalloc
 import zlib
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -129,6 +134,8 @@ RESET_STILL_DEG = 0.001
 FAULT_ONSET_MAX_S = 1.0
 STOP_WAIT_MAX_S = 5.0
 MANUAL_STOP_MAX_S = 3.0
+# The recorder's ring (recorder.Recorder's default): rows it holds.
+RING_ROWS = 5000
 # The soak's first cycle (the worker idles a few cycles before the gate is on).
 START_CYCLE = 500
 # Wall-clock patience for the threads the driver waits on (not robot time).
@@ -324,6 +331,7 @@ class Soak:
         self.tally = Tally()
         self.violations: list[str] = []
         self.t = 0.0                 # worker time of the last cycle run
+        self.t_begin = 0.0
         self.mine: set[int] = set()  # ids this driver sent
         self.holding = False
         self.last_renew_t = -math.inf
@@ -571,7 +579,9 @@ class Soak:
         return self._deck.pop()
 
     # ---- the schedule --------------------------------------------------------------------
-    def run(self, robot_s: float, on_quarter: Callable[[int], None] | None = None) -> None:
+    def run(self, robot_s: float, between: Callable[[float], None] | None = None) -> None:
+        """Activities back to back for ``robot_s`` of worker time; ``between(elapsed_s)``
+        is called before each one (the memory watch takes its snapshots there)."""
         # Sync the driver's clock with the worker's: a reply makes the worker
         # publish the status of the cycle that handled it.
         self.do(c.ResetCycleStats())
@@ -586,12 +596,10 @@ class Soak:
         self._step(n)
         self.must(c.Power(on=True))
         self._rotate_recording()
-        t0 = self.t
-        quarter = 1
+        t0 = self.t_begin = self.t
         while self.t - t0 < robot_s:
-            if on_quarter is not None and self.t - t0 >= quarter * robot_s / 4 and quarter < 4:
-                on_quarter(quarter)
-                quarter += 1
+            if between is not None:
+                between(self.t - t0)
             self.activity_no += 1
             self.tally.activities += 1
             fault = self._draw_fault() if self.rng.random() < 0.5 else ""
@@ -612,9 +620,6 @@ class Soak:
                 self._jog(kind, fault)
             self._rotate_recording()
         self.activity = "end"
-        while quarter < 4 and on_quarter is not None:
-            on_quarter(quarter)
-            quarter += 1
 
     # ---- faults ---------------------------------------------------------------------------
     def _fault_visible(self, kind: str, axis: int) -> bool:
@@ -834,7 +839,8 @@ class Soak:
     def _random_joints(self) -> tuple[float, ...]:
         span = self.hi - self.lo
         lo, hi = self.lo + 0.15 * span, self.hi - 0.15 * span
-        return tuple(round(self.rng.uniform(a, b), 3) for a, b in zip(lo, hi, strict=True))
+        return tuple(round(self.rng.uniform(float(a), float(b)), 3)
+                     for a, b in zip(lo, hi, strict=True))
 
     def _manual_move(self, fault: str) -> None:
         self._ensure(c.OperatingMode.MANUAL)
@@ -942,73 +948,117 @@ def load_programs(robot: Robot, folder: Path = PROGRAMS_DIR) -> dict[str, Progra
     return progs
 
 
-@contextlib.contextmanager
-def _tracing() -> Iterator[bool]:
-    started = not tracemalloc.is_tracing()
-    if started:
-        tracemalloc.start()
-    try:
-        yield started
-    finally:
-        if started:
+class MemoryWatch:
+    """RSS, tracemalloc and collector figures from ``growth_from_s`` to the end.
+
+    tracemalloc slows every allocation about tenfold, so it traces only from
+    ``warmup_s`` before the first snapshot: long enough for the recorder's
+    ring (5000 cycles) to have turned over once, so that ring rows that merely
+    replaced older ones are not counted as growth. RSS is taken net of
+    tracemalloc's own memory.
+    """
+
+    def __init__(self, growth_from_s: float, warmup_s: float) -> None:
+        self.growth_from_s = growth_from_s
+        self.warmup_s = warmup_s
+        self.trace_start_s: float | None = None
+        self.started_tracing = False
+        self.base: tracemalloc.Snapshot | None = None
+        self.base_s = 0.0
+        self.rss_base = 0
+        self.objects_base = 0
+
+    @staticmethod
+    def rss_net_kib() -> int:
+        return _rss_kib() - tracemalloc.get_tracemalloc_memory() // 1024
+
+    def __call__(self, elapsed_s: float) -> None:
+        if self.trace_start_s is None and elapsed_s >= self.growth_from_s - self.warmup_s:
+            self.trace_start_s = elapsed_s
+            if not tracemalloc.is_tracing():
+                tracemalloc.start()
+                self.started_tracing = True
+        if (self.base is None and self.trace_start_s is not None
+                and elapsed_s >= self.growth_from_s
+                and elapsed_s - self.trace_start_s >= self.warmup_s):
+            self.base = tracemalloc.take_snapshot()
+            self.base_s = elapsed_s
+            self.rss_base = self.rss_net_kib()
+            self.objects_base = len(gc.get_objects())
+
+    def finish(self, elapsed_s: float) -> dict[str, Any]:
+        out: dict[str, Any] = {"growth_window_s": 0.0, "rss_growth_kib": 0,
+                               "tracemalloc_total_growth_kib": 0.0,
+                               "tracemalloc_top_growth_kib": 0.0,
+                               "tracemalloc_top_growth_at": "", "gc_objects_growth": 0}
+        if self.base is not None:
+            end = tracemalloc.take_snapshot()
+            stats = end.compare_to(self.base, "lineno")
+            top = max(stats, key=lambda s: s.size_diff) if stats else None
+            out.update({
+                "growth_window_s": round(elapsed_s - self.base_s, 1),
+                "rss_growth_kib": self.rss_net_kib() - self.rss_base,
+                "gc_objects_growth": len(gc.get_objects()) - self.objects_base,
+                "tracemalloc_total_growth_kib": round(sum(s.size_diff for s in stats) / 1024, 1),
+            })
+            if top is not None:
+                frame = top.traceback[0]
+                out["tracemalloc_top_growth_kib"] = round(top.size_diff / 1024, 1)
+                out["tracemalloc_top_growth_at"] = f"{Path(frame.filename).name}:{frame.lineno}"
+        out["rss_end_kib"] = self.rss_net_kib()
+        if self.started_tracing:
             tracemalloc.stop()
+        return out
 
 
-def soak(robot_seconds: float, seed: int, period_s: float = 0.002) -> dict[str, Any]:
-    """Run the soak for ``robot_seconds`` of worker time; returns the flat result."""
+def soak(robot_seconds: float, seed: int, period_s: float = 0.002,
+         growth_from_s: float | None = None) -> dict[str, Any]:
+    """Run the soak for ``robot_seconds`` of worker time; returns the flat result.
+
+    Memory growth is measured from ``growth_from_s`` of robot time (default: the
+    end of the first quarter) to the end of the run.
+    """
     robot = load_robot()
     programs = load_programs(robot)
     wall0, cpu0 = time.perf_counter(), time.process_time()
     workdir = Path(tempfile.mkdtemp(prefix="er50-soak-"))
-    snaps: dict[int, tuple[tracemalloc.Snapshot, int, int]] = {}
     result: dict[str, Any] = {"seed": seed, "period_ms": period_s * 1e3}
+    warmup = RING_ROWS * period_s + 5.0
+    watch = MemoryWatch(robot_seconds / 4 if growth_from_s is None else growth_from_s, warmup)
     fatal = ""
     try:
-        with _tracing():
-            cell = Cell(transport="thread", sim_time=True, period_s=period_s,
-                        mode=c.OperatingMode.AUTOMATIC, initial_joints_deg=START_JOINTS_DEG)
-            with cell:
-                driver = Soak(cell, seed, robot, programs, workdir)
-                threads_start = threading.active_count()
-                threads_max = threads_start
+        cell = Cell(transport="thread", sim_time=True, period_s=period_s,
+                    mode=c.OperatingMode.AUTOMATIC, initial_joints_deg=START_JOINTS_DEG)
+        with cell:
+            driver = Soak(cell, seed, robot, programs, workdir)
+            threads_start = threading.active_count()
+            threads_max = threads_start
 
-                def quarter(k: int) -> None:
-                    nonlocal threads_max
-                    threads_max = max(threads_max, threading.active_count())
-                    if k == 1:
-                        snaps[1] = (tracemalloc.take_snapshot(), _rss_kib(), 0)
+            def between(elapsed_s: float) -> None:
+                nonlocal threads_max
+                threads_max = max(threads_max, threading.active_count())
+                watch(elapsed_s)
 
-                t_begin = cell.status().t_s
-                try:
-                    driver.run(robot_seconds, quarter)
-                except SoakError as exc:
-                    fatal = str(exc)
-                threads_end = threading.active_count()
-                threads_max = max(threads_max, threads_end)
-                snap_end = tracemalloc.take_snapshot()
-                rss_end = _rss_kib()
-                t_end = driver.t
-                cycles = driver.gate.cycles
-                with contextlib.suppress(Exception):
-                    driver.send(c.StopRecording())
-                driver.gate.release()
-            tally, violations = driver.tally, driver.violations
+            try:
+                driver.run(robot_seconds, between)
+            except SoakError as exc:
+                fatal = str(exc)
+            threads_end = threading.active_count()
+            threads_max = max(threads_max, threads_end)
+            robot_s = driver.t - driver.t_begin
+            memory = watch.finish(robot_s)
+            cycles = driver.gate.cycles
+            with contextlib.suppress(Exception):
+                driver.send(c.StopRecording())
+            driver.gate.release()
+        tally, violations = driver.tally, driver.violations
     finally:
         shutil.rmtree(workdir, ignore_errors=True)
-    growth_kib, growth_at = 0.0, ""
-    rss_growth = 0
-    if 1 in snaps:
-        snap_q1, rss_q1, _ = snaps[1]
-        stats = snap_end.compare_to(snap_q1, "lineno")
-        if stats:
-            top = max(stats, key=lambda s: s.size_diff)
-            growth_kib = top.size_diff / 1024
-            frame = top.traceback[0]
-            growth_at = f"{Path(frame.filename).name}:{frame.lineno}"
-        rss_growth = rss_end - rss_q1
+        if watch.started_tracing and tracemalloc.is_tracing():
+            tracemalloc.stop()
     t = tally
     result.update({
-        "robot_s": round(t_end - t_begin, 3),
+        "robot_s": round(robot_s, 3),
         "wall_s": round(time.perf_counter() - wall0, 2),
         "cpu_s": round(time.process_time() - cpu0, 2),
         "cycles": cycles,
@@ -1041,10 +1091,7 @@ def soak(robot_seconds: float, seed: int, period_s: float = 0.002) -> dict[str, 
         "stop_ramp_violations": t.stop_ramp_violations,
         "joint_range_violations": t.joint_range_violations,
         "unexpected_errors": t.unexpected_errors,
-        "rss_end_kib": rss_end,
-        "rss_growth_kib": rss_growth,
-        "tracemalloc_top_growth_kib": round(growth_kib, 1),
-        "tracemalloc_top_growth_at": growth_at,
+        **memory,
         "threads_start": threads_start,
         "threads_end": threads_end,
         "threads_max": threads_max,

@@ -35,8 +35,9 @@ MAX_TCP_POSES = 100
 # touch error of e mm moves the TCP by several e.
 MIN_PAIR_ANGLE_DEG = 30.0
 # The spread in the weakest direction of the flange frame (see ToolCalibration.spread_deg)
-# must reach this: below it the poses turn (nearly) about one axis only and the TCP
-# offset along that axis is amplified from the touch error by more than about 3x.
+# must reach this: below it the poses turn (nearly) about one axis only. The TCP error
+# along that direction is sqrt(2/(N-1)) / (2 sin(spread/2)) times the touch error
+# (per coordinate, one sigma): 3.1x for 4 poses at 15 deg, 1.6x at 30 deg.
 MIN_SPREAD_DEG = 15.0
 # A careful touch-up on a sharp tip repeats to a few tenths of a mm; beyond 1 mm the
 # tip moved or a point was recorded badly.

@@ -338,9 +338,9 @@ def _read_text(file: Path) -> str:
         fd = os.open(file, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
     except FileNotFoundError:
         raise RobotFileError(f"{shown}: robot file not found") from None
-    except OSError as exc:
-        raise RobotFileError(f"{shown}: cannot read robot file: {exc.strerror or exc}") \
-            from None
+    except (OSError, ValueError) as exc:   # ValueError: a NUL in the path
+        reason = exc.strerror if isinstance(exc, OSError) else None
+        raise RobotFileError(f"{shown}: cannot read robot file: {reason or exc}") from None
     try:
         st = os.fstat(fd)
         if not stat.S_ISREG(st.st_mode):

@@ -19,8 +19,10 @@ used. Guarantees:
   the caller forces it. The check and the replace are one step across
   processes: every change of a program holds an advisory lock on
   ``.<name>.lock`` beside it (``fcntl.flock``; ``msvcrt.locking`` on
-  Windows), so of two saves of the same opened version the second is
-  refused as a conflict.
+  Windows, where lock files stay and which the Linux test suite does not
+  exercise), so of two saves of the same opened version the second is
+  refused as a conflict. The lock is advisory: it guards against every
+  er50hmi process, not against other editors.
 - New files follow the umask (0666 & ~umask); a replaced file keeps its mode.
 - Nothing creates a folder it was not asked to: only the default folder is
   created on first use; a folder the caller names is created by
@@ -305,9 +307,10 @@ class ProgramStore:
             st = os.stat(self.folder)
         except FileNotFoundError:
             return False
-        except OSError as exc:
-            raise ProgramFileError(f"the programs folder {self.folder}: "
-                                   f"{exc.strerror or exc}") from None
+        except (OSError, ValueError) as exc:   # ValueError: a NUL in the path
+            reason = exc.strerror if isinstance(exc, OSError) else None
+            raise ProgramFileError(f"the programs folder {_shown(str(self.folder), 200)}: "
+                                   f"{reason or exc}") from None
         if not stat.S_ISDIR(st.st_mode):
             raise ProgramFileError(f"the programs folder {self.folder} is not a folder")
         return True

@@ -235,6 +235,8 @@ def test_only_regular_small_files_are_read(tmp_path: Path) -> None:
     big = tmp_path / "big.toml"
     big.write_text(TEXT + "#" * 1_000_000, encoding="utf-8")
     assert "a robot file has at most 1000000" in _error(big)
+    with pytest.raises(RobotFileError, match="embedded null byte"):
+        load_robot_model(tmp_path / "a\0b.toml")
 
 
 # ---- the property -----------------------------------------------------------------

@@ -308,3 +308,8 @@ def test_no_operation_leaves_a_lock_or_temp_file(store: ProgramStore) -> None:
     with pytest.raises(ProgramFileError):
         store.new("a")
     assert _only_programs(store.folder) == ["a.txt"]
+
+
+def test_a_folder_path_with_a_nul_byte(tmp_path: Path) -> None:
+    with pytest.raises(ProgramFileError, match=re.escape("a\\x00b: embedded null byte")):
+        ProgramStore(tmp_path / "a\0b")

@@ -305,6 +305,7 @@ class Tally:
     stop_ramp_violations: int = 0
     joint_range_violations: int = 0
     unexpected_errors: int = 0
+    activity_failures: int = 0
     by_kind: dict[str, int] = field(default_factory=lambda: dict.fromkeys(FAULT_KINDS, 0))
 
 
@@ -312,7 +313,7 @@ class Tally:
 class Soak:
     """One soak run: build with a cell and a seed, then :meth:`run`."""
 
-    MAX_VIOLATIONS = 20
+    MAX_VIOLATIONS = 20  # messages kept per category
 
     def __init__(self, cell: Cell, seed: int, robot: Robot, programs: dict[str, Program],
                  workdir: Path) -> None:
@@ -330,6 +331,7 @@ class Soak:
         self.gate = CycleGate(cell)
         self.tally = Tally()
         self.violations: list[str] = []
+        self._per_category: dict[str, int] = {}
         self.t = 0.0                 # worker time of the last cycle run
         self.t_begin = 0.0
         self.mine: set[int] = set()  # ids this driver sent
@@ -361,9 +363,14 @@ class Soak:
         return (f"seed {self.seed}, activity #{self.activity_no} ({self.activity}), "
                 f"worker time {self.t:.3f} s")
 
-    def violation(self, what: str) -> None:
-        if len(self.violations) < self.MAX_VIOLATIONS:
-            self.violations.append(f"{self.where()}: {what}")
+    def violation(self, category: str, what: str) -> None:
+        """Note a failed check: ``[category] seed, activity, worker time: what``."""
+        if category == "activity":
+            self.tally.activity_failures += 1
+        n = self._per_category.get(category, 0)
+        self._per_category[category] = n + 1
+        if n < self.MAX_VIOLATIONS:
+            self.violations.append(f"[{category}] {self.where()}: {what}")
 
     # ---- time ------------------------------------------------------------------------
     def _step(self, n: int) -> None:
@@ -460,7 +467,7 @@ class Soak:
             if ev.code in ("error_stop", "estop") and self._expected_errors > 0:
                 continue
             self.tally.unexpected_errors += 1
-            self.violation(f"unexpected error event {ev.code} at {ev.t_s:.3f} s: "
+            self.violation("error_event", f"unexpected error event {ev.code} at {ev.t_s:.3f} s: "
                            f"{ev.message.splitlines()[0] if ev.message else ''}")
 
     # ---- recording -------------------------------------------------------------------
@@ -504,7 +511,7 @@ class Soak:
         if out.any():
             self.tally.joint_range_violations += int(out.sum())
             r, j = np.argwhere(out)[0]
-            self.violation(f"J{j + 1} outside its range at {t[r]:.3f} s: commanded "
+            self.violation("range", f"J{j + 1} outside its range at {t[r]:.3f} s: commanded "
                            f"{cmd[r, j]:.4f}, actual {act[r, j]:.4f} deg "
                            f"(range {self.lo[j]:g}..{self.hi[j]:g})")
         if len(data) < 2:
@@ -514,7 +521,7 @@ class Soak:
         if lost.any():
             self.tally.rows_lost += int(lost.sum())
             i = int(np.flatnonzero(lost)[0])
-            self.violation(f"recording gap between {t[i]:.4f} and {t[i + 1]:.4f} s")
+            self.violation("recording", f"recording gap between {t[i]:.4f} and {t[i + 1]:.4f} s")
         dq = np.diff(cmd, axis=0)
         ratio = np.abs(dq) / (self.vmax * self.dt)
         # The setpoint taking the actual position: it lands on the actual, which
@@ -534,7 +541,7 @@ class Soak:
         if jump.any():
             self.tally.setpoint_jumps += int(jump.sum())
             r, j = np.argwhere(jump)[0]
-            self.violation(f"setpoint jump of J{j + 1} at {t[r + 1]:.4f} s: "
+            self.violation("jump", f"setpoint jump of J{j + 1} at {t[r + 1]:.4f} s: "
                            f"{dq[r, j]:+.4f} deg in one cycle ({ratio[r, j]:.2f} x max speed)")
         speed = np.abs(dq) / dts[:, None]
         for m in marks:
@@ -551,7 +558,7 @@ class Soak:
             if grow.any():
                 self.tally.stop_ramp_violations += int(grow.sum())
                 r, j = np.argwhere(grow)[0]
-                self.violation(f"{m.kind}: J{j + 1} sped up during the stop at "
+                self.violation("ramp", f"{m.kind}: J{j + 1} sped up during the stop at "
                                f"{t[i0 + r + 2]:.4f} s ({seg[r, j]:.3f} -> "
                                f"{seg[r + 1, j]:.3f} deg/s)")
         for rm in resets:
@@ -560,7 +567,7 @@ class Soak:
                 moved = float(np.abs(dq[sel]).max())
                 self.tally.max_reset_motion_deg = max(self.tally.max_reset_motion_deg, moved)
                 if moved > RESET_STILL_DEG:
-                    self.violation(f"the robot moved {moved:.4f} deg in one cycle around "
+                    self.violation("reset", f"the robot moved {moved:.4f} deg in one cycle around "
                                    f"the reset at {rm.t_from_s:.3f} s")
 
     # ---- modes and power ----------------------------------------------------------------
@@ -660,7 +667,7 @@ class Soak:
             raise SoakError(f"{self.where()}: {kind} injection was not done: {r}")
         what = f"{kind}" + ("" if kind == "estop" else f" on A{axis}")
         if onset is None or stopped is None:
-            self.violation(f"{what} injected at {t_handled:.3f} s: "
+            self.violation("stop", f"{what} injected at {t_handled:.3f} s: "
                            + ("the fault never reached the feedback" if onset is None
                               else "no status showed ErrorStop")
                            + f" within {FAULT_ONSET_MAX_S:g} s")
@@ -674,9 +681,9 @@ class Soak:
             if 0 <= delay <= TARGET_MAX_STOP_DELAY_CYCLES:
                 self.tally.faults_stopped_within_one_cycle += 1
             else:
-                self.violation(f"{what}: the fault reached the controller at {onset:.4f} s, "
-                               f"the first status in ErrorStop is at {stopped:.4f} s "
-                               f"({delay} cycles)")
+                self.violation("stop", f"{what}: the fault reached the controller at "
+                               f"{onset:.4f} s, the first status in ErrorStop is at "
+                               f"{stopped:.4f} s ({delay} cycles)")
         mark = StopMark(kind, stopped)
         self._marks.append(mark)
         # Standstill: the braking ramp done (and after an E-stop the drives off).
@@ -713,7 +720,7 @@ class Soak:
         if ok:
             self.tally.resets_ok += 1
         else:
-            self.violation(f"reset: {r.kind.value} {r.reason!r}, then group "
+            self.violation("reset", f"reset: {r.kind.value} {r.reason!r}, then group "
                            f"{after.group_state.value}, error {after.error!r}, drive errors "
                            f"{after.drive_errors}, joints moved {moved:.4f} deg")
             raise SoakError(f"{self.where()}: the reset did not recover the cell")
@@ -742,8 +749,8 @@ class Soak:
                 self._inject(fault)
                 self._wait_executor(ex)
                 if ex.state is not RunState.ERROR:
-                    self.violation(f"the program is {ex.state.value} after the {fault}, "
-                                   "not Error")
+                    self.violation("activity", f"the program is {ex.state.value} after "
+                                   f"the {fault}, not Error")
                 self.tally.programs_faulted += 1
                 return
             if ex.state is RunState.RUNNING:
@@ -757,7 +764,7 @@ class Soak:
                 if ex.state is RunState.IDLE and ex.status().message == "program finished":
                     self.tally.programs_completed += 1
                 else:
-                    self.violation(f"program {name} ended {ex.state.value}: "
+                    self.violation("activity", f"program {name} ended {ex.state.value}: "
                                    f"{ex.status().message}")
             if fault:  # the program ended before the fault's moment: at standstill
                 self._inject(fault)
@@ -822,7 +829,7 @@ class Soak:
             t_rel = self.t
             r = self._finish_manual(jid, "the jog's stop", t_rel)
             if r.kind is not ReplyKind.DONE:
-                self.violation(f"the jog ended {r.kind.value}: {r.reason}")
+                self.violation("activity", f"the jog ended {r.kind.value}: {r.reason}")
         self.holding = False
 
     def _finish_manual(self, cid: int, what: str, t_from: float) -> Reply:
@@ -861,7 +868,7 @@ class Soak:
         r = self.final(mid)
         if r is not None:
             if r.kind is not ReplyKind.DONE:
-                self.violation(f"the MANUAL MoveJ ended {r.kind.value}: {r.reason}")
+                self.violation("activity", f"the MANUAL MoveJ ended {r.kind.value}: {r.reason}")
             self.holding = False
             if fault and fault != "lease_loss":
                 self._inject(fault)
@@ -893,7 +900,7 @@ class Soak:
                     seen = st.t_s
                     break
         if seen is None:
-            self.violation(f"lease loss: no status without the lease within "
+            self.violation("stop", f"lease loss: no status without the lease within "
                            f"{n_max} cycles of its expiry at {expiry:.4f} s")
             delay = n_max
         else:
@@ -902,15 +909,17 @@ class Soak:
                 self.tally.faults_stopped_within_one_cycle += 1
                 self.tally.lease_stops_within_one_cycle += 1
             else:
-                self.violation(f"lease loss: the lease expired at {expiry:.4f} s, the first "
-                               f"status showing it is at {seen:.4f} s ({delay} cycles)")
+                self.violation("stop", f"lease loss: the lease expired at {expiry:.4f} s, "
+                               f"the first status showing it is at {seen:.4f} s "
+                               f"({delay} cycles)")
         self.tally.max_stop_delay_cycles = max(self.tally.max_stop_delay_cycles, delay)
         mark = StopMark("lease_loss", expiry, ramp=False)
         self._marks.append(mark)
         if jog:
             r = self._finish_manual(cid, "the jog's stop after lease loss", expiry)
             if r.kind is not ReplyKind.DONE:
-                self.violation(f"the jog ended {r.kind.value} after lease loss: {r.reason}")
+                self.violation("activity", f"the jog ended {r.kind.value} after lease loss: "
+                               f"{r.reason}")
             return
         st = self.until(lambda s: s.paused and s.tcp_speed_mm_s < 1e-9, MANUAL_STOP_MAX_S,
                         "the paused MoveJ's standstill", step_s=self.dt * 5)
@@ -1091,6 +1100,7 @@ def soak(robot_seconds: float, seed: int, period_s: float = 0.002,
         "stop_ramp_violations": t.stop_ramp_violations,
         "joint_range_violations": t.joint_range_violations,
         "unexpected_errors": t.unexpected_errors,
+        "activity_failures": t.activity_failures,
         **memory,
         "threads_start": threads_start,
         "threads_end": threads_end,
@@ -1120,6 +1130,7 @@ def missed(result: dict[str, Any]) -> list[str]:
         ("resets_failed", r["resets"] - r["resets_ok"], "<=", 0),
         ("max_reset_motion_deg", r["max_reset_motion_deg"], "<=", RESET_STILL_DEG),
         ("unexpected_errors", r["unexpected_errors"], "<=", 0),
+        ("activity_failures", r["activity_failures"], "<=", 0),
         ("rss_growth_kib", r["rss_growth_kib"], "<=", TARGET_RSS_GROWTH_KIB),
         ("tracemalloc_top_growth_kib", r["tracemalloc_top_growth_kib"], "<=",
          TARGET_TRACEMALLOC_TOP_GROWTH_KIB),

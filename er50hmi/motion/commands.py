@@ -98,7 +98,11 @@ class CartesianAxis(Enum):
 _NUMPY_INTS = frozenset(np.dtype(ch).type for ch in "bhilqpBHILQP")
 _NUMPY_FLOATS = frozenset(np.dtype(ch).type for ch in "efd")
 
+
 class _Repr(reprlib.Repr):
+    """reprlib, but an object whose repr raises is named by its type, and a huge
+    int by its size (repr would raise past 4300 digits)."""
+
     def repr_instance(self, x: object, level: int) -> str:
         try:
             text = repr(x)

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from pathlib import Path
 
 import pytest
 
@@ -230,3 +231,15 @@ def test_set_compensation_to_what_it_already_is_is_refused() -> None:
                                         "the coupling compensation is already on",
                                         "SetCompensation")
         assert cell.status().compensation
+
+
+@pytest.mark.xfail(strict=True, reason="needs worker change: _on_StartRecording passes "
+                   "os.fspath(cmd.path) to the recorder (a pathlib path is a well-formed "
+                   "path, but Status.recording and the reply reason are str)")
+def test_a_pathlib_recording_path_is_reported_as_text(tmp_path: Path) -> None:
+    with sim_cell() as cell:
+        done(cell, c.StartRecording(tmp_path / "cycles.csv"))
+        assert cell.status().recording == str(tmp_path / "cycles.csv")
+        stop = c.StopRecording()
+        assert cell.call(stop) == Reply(stop.id, ReplyKind.DONE, str(tmp_path / "cycles.csv"),
+                                        "StopRecording")

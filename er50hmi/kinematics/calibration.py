@@ -43,7 +43,7 @@ MIN_SPREAD_DEG = 15.0
 # tip moved or a point was recorded badly.
 DEFAULT_TCP_TOLERANCE_MM = 1.0
 # The rotation part of an input transform must be a rotation to this (Robot.forward
-# gives 1e-15; a pose typed with 4 decimals gives about 1e-5 after conversion).
+# and pose_to_matrix give 1e-15; a matrix stored with 5 decimals about 1e-5).
 ROTATION_TOL = 1e-4
 
 # ---- user frame (3-point method) -----------------------------------------------------
@@ -246,7 +246,9 @@ def calibrate_tcp(flange2base: Sequence[np.ndarray] | np.ndarray,
     r = (a @ x - b).reshape(n, 3)
     res = np.linalg.norm(r, axis=1)
     ssr = float((r * r).sum())
-    # Leverage of each pose: the residual projector I - Q Q^T, one 3x3 block per pose.
+    # Which pose to blame: a bad pose pulls the fit towards itself, so its plain residual
+    # can be smaller than a good pose's. Weighting each residual by the inverse of its
+    # block of the residual projector I - Q Q^T (what the fit cannot absorb there) names it.
     q, _ = np.linalg.qr(a)
     score = np.empty(n)
     for i in range(n):
@@ -285,10 +287,13 @@ def tool_pose_from_tcp(tcp_offset_mm: Sequence[float], convention: str = "zyz",
     if convention not in CONVENTIONS:
         raise ValueError(f"unknown orientation convention {convention!r}; "
                          f"use one of {CONVENTIONS}")
-    offset = np.asarray(tcp_offset_mm, dtype=float)
+    try:
+        offset = np.asarray(tcp_offset_mm, dtype=float)
+    except (TypeError, ValueError):
+        offset = np.empty(0)
     if offset.shape != (3,) or not np.isfinite(offset).all():
         raise ValueError(f"TCP offset: expected 3 finite numbers (x, y, z mm), "
-                         f"got {list(np.ravel(offset))}")
+                         f"got {tcp_offset_mm!r}")
     m = np.eye(4)
     if rotation is not None:
         rot = np.asarray(rotation, dtype=float)

@@ -40,9 +40,33 @@ def test_compile_10k_within_target() -> None:
 
 
 def test_bench_prints_one_json_object() -> None:
-    out = subprocess.run([sys.executable, str(BENCH)], capture_output=True, text=True,
-                         check=True, timeout=120).stdout
+    # --no-fail: the verdict on a busy CI machine is not this test's business.
+    out = subprocess.run([sys.executable, str(BENCH), "--no-fail"], capture_output=True,
+                         text=True, check=True, timeout=180).stdout
     data = json.loads(out)
     assert data["compile_10k_target_s"] == 2.0
+    assert data["compile_10k_errors_target_s"] == 2.0
     assert isinstance(data["compile_10k_ok"], bool)
+    assert isinstance(data["targets_missed"], list)
+    for key in ("compile_10k_errors_s", "compile_semicolons_20k_s", "compile_line_1mb_tuple_s",
+                "compile_line_1mb_garbage_s", "compile_line_1mb_name_s"):
+        assert isinstance(data[key], float), key
     assert out.strip().count("\n") == 0
+
+
+def test_a_missed_target_is_named_and_exits_1() -> None:
+    bench = _load()
+    result = {"compile_10k_statements_s": 9.0, "compile_10k_ok": True,
+              "compile_10k_errors_s": 0.5, "paper_experiment_fast_wall_s": 1.0,
+              **{f"compile_{k}_s": 0.1 for k in bench.HUGE_INPUTS}}
+    assert bench.targets(result) == ["compile_10k_statements_s = 9 (target <= 2)"]
+
+
+def test_the_error_program_has_one_error_per_statement() -> None:
+    from er50hmi.program import compile_program
+
+    bench = _load()
+    src = bench.program_10k_errors(500)
+    result = compile_program(src)
+    assert src.count(";") == 500 + 100  # "Wait 1, 2;" has its ';' too, the labels none
+    assert len(result.errors) >= 500

@@ -34,6 +34,7 @@ from typing import Any
 
 from er50hmi.motion import commands as c
 from er50hmi.motion.status import Event, Reply, ReplyKind, Severity, Status
+from er50hmi.motion.stopword import is_stop
 
 HEARTBEAT_PERIOD_S = 0.1
 LEASE_RENEW_S = 0.04
@@ -111,7 +112,7 @@ class _ProcessPort(_QueuePort):
 
 
 def _build_worker(cfg: CellConfig, port: Any, realtime: tuple[bool, str],
-                  heartbeat: bool, samples: Any = None) -> Any:
+                  heartbeat: bool, samples: Any = None, stops: Any = None) -> Any:
     from er50hmi.fieldbus.simcell import SimulatedBus
     from er50hmi.kinematics import load_robot
     from er50hmi.motion.worker import MotionWorker, WorkerConfig
@@ -133,7 +134,7 @@ def _build_worker(cfg: CellConfig, port: Any, realtime: tuple[bool, str],
         from er50hmi.motion.samples import SampleRing, capacity_for
 
         samples = SampleRing(capacity_for(cfg.period_s, cfg.samples_history_s))
-    return MotionWorker(robot, bus, port, wcfg, samples)
+    return MotionWorker(robot, bus, port, wcfg, samples, stops)
 
 
 def motion_process_main(cfg: CellConfig, commands: Any, outbox: Any, shm_name: str,
@@ -156,16 +157,20 @@ def motion_process_main(cfg: CellConfig, commands: Any, outbox: Any, shm_name: s
     # must never hold the interpreter that long against the cycle.
     sys.setswitchinterval(0.0002)
     from er50hmi.motion.samples import SharedSampleRing, capacity_for
+    from er50hmi.motion.stopword import StopWatch
 
     port = _ProcessPort(commands, outbox, shm_name)
     samples = SharedSampleRing(shm_name + "-samples",
                                capacity_for(cfg.period_s, cfg.samples_history_s))
+    stops = StopWatch.attach(shm_name + "-stop")
     try:
-        worker = _build_worker(cfg, port, realtime, heartbeat=True, samples=samples)
+        worker = _build_worker(cfg, port, realtime, heartbeat=True, samples=samples,
+                               stops=stops)
         worker.start()
         ready.set()
         worker.join()
     finally:
+        stops.close()
         samples.close()
         port.writer.close()
         port.writer.unlink()
@@ -213,10 +218,13 @@ class Cell:
             return self
         self._started = True
         if self.transport == "thread":
+            from er50hmi.motion.stopword import StopWatch, StopWord
+
             self._port = _ThreadPort()
+            self._stopword: Any = StopWord()
             self.worker = _build_worker(self.config, self._port,
                                         (False, "thread transport (no real-time scheduling)"),
-                                        heartbeat=False)
+                                        heartbeat=False, stops=StopWatch(self._stopword.buf))
             self.worker.start()
             self._outbox: Any = self._port.outbox
             self._commands: Any = self._port.commands
@@ -227,7 +235,10 @@ class Cell:
             self._outbox = ctx.Queue()
             import uuid
 
+            from er50hmi.motion.stopword import SharedStopWord
+
             self._shm_name = f"er50-{uuid.uuid4().hex[:12]}"
+            self._stopword = SharedStopWord(self._shm_name + "-stop")
             ready = ctx.Event()
             self._proc = ctx.Process(target=motion_process_main, name="er50-motion",
                                      args=(self.config, self._commands, self._outbox,
@@ -239,6 +250,7 @@ class Cell:
                     code = self._proc.exitcode
                     self._proc.kill()
                     self._proc.join(5)
+                    self._stopword.close()
                     self._started = False
                     raise ControllerLost(
                         "the motion process did not start" + (
@@ -283,6 +295,8 @@ class Cell:
                 self._reader.close()
             with contextlib.suppress(Exception):
                 self._samples.close()
+            with contextlib.suppress(Exception):
+                self._stopword.close()
         for t in self._threads:
             t.join(timeout_s)
         if self.transport == "process":
@@ -372,6 +386,10 @@ class Cell:
             self._dispatch(Reply(cmd.id, ReplyKind.REJECTED,
                                  f"controller lost: {self._lost_reason}", cmd.type_name))
             return cmd.id
+        if is_stop(cmd):
+            # Straight into the worker's next cycle; the queued copy is for the log
+            # and is answered once.
+            self._stopword.signal(cmd)
         self._commands.put(cmd)
         return cmd.id
 

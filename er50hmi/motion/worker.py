@@ -76,6 +76,7 @@ from er50hmi.motion.status import (
     Status,
 )
 from er50hmi.motion.status_builder import build_status
+from er50hmi.motion.stopword import StopWatch, StopWord
 from er50hmi.motion.watchdog import Watchdogs
 
 Joints = tuple[float, ...]
@@ -128,7 +129,7 @@ class MotionWorker(CommandHandlers, threading.Thread):
     """The cycle thread. Start it, send commands through its port, stop with Shutdown."""
 
     def __init__(self, robot: Robot, bus: DriveBus, port: Port, config: WorkerConfig,
-                 samples: SampleRing | None = None) -> None:
+                 samples: SampleRing | None = None, stops: StopWatch | None = None) -> None:
         super().__init__(name="er50-motion-worker", daemon=True)
         if not 0.001 <= config.period_s <= 0.008:
             raise ValueError(f"cycle period {config.period_s * 1e3:g} ms is outside 1..8 ms")
@@ -153,6 +154,7 @@ class MotionWorker(CommandHandlers, threading.Thread):
         self.samples = samples if samples is not None else SampleRing(
             capacity_for(config.period_s))
         self._prev_cmd_tcp: tuple[float, ...] | None = None
+        self.stops = stops if stops is not None else StopWatch(StopWord().buf)
         # commanded joints and their per-cycle velocity
         self.cmd_q: Joints = (0.0,) * self.dof
         self.cmd_v: list[float] = [0.0] * self.dof
@@ -278,10 +280,15 @@ class MotionWorker(CommandHandlers, threading.Thread):
             while self.running:
                 if ticker is not None:
                     ticker.wait()
+                    direct = self.stops.poll()
                     cmds = self.port.poll()
                 else:
+                    direct = self.stops.poll()
                     cmds = self.port.wait(0.05) if self._idle() else self.port.poll()
                     self.stats.cycles += 1
+                # Stops first, each once: from the stop word, or from the queue if
+                # the word was overwritten before this cycle saw it.
+                cmds = direct + [cmd for cmd in cmds if self.stops.take(cmd)]
                 self.t += self.dt
                 self.cycles += 1
                 if not self._guarded("cycle", self._cycle, cmds):

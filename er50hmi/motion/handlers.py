@@ -9,6 +9,7 @@ the worker's (drives, frames, plans, watchdogs, PLCopen group, stops).
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 
 from er50hmi.fieldbus.cia402 import Wish
@@ -96,8 +97,6 @@ class CommandHandlers:
         self._reply(cmd, ReplyKind.DONE)
 
     def _on_SetOverride(self, cmd: c.SetOverride) -> None:
-        if not 1.0 <= float(cmd.percent) <= 100.0:
-            return self._reject(cmd, f"override {cmd.percent} % is outside 1..100 %")
         self.override = float(cmd.percent) / 100.0
         if self.motion is not None:
             self.motion.set_override(self.override)
@@ -110,9 +109,10 @@ class CommandHandlers:
         self._reply(cmd, ReplyKind.DONE)
 
     def _on_DefineFrame(self, cmd: c.DefineFrame) -> None:
-        replaces_tool = cmd.kind == "tool" and cmd.name.strip() == self.frames.tool_name
-        if replaces_tool and self._moving_or_queued():
-            return self._reject(cmd, "the active tool cannot change while moving")
+        v = guards.can_define_frame(self._status_now(), cmd.name, cmd.kind)
+        if not v:
+            return self._reject(cmd, v)
+        replaces_tool = cmd.kind == "tool" and cmd.name == self.frames.tool_name
         why = self.frames.define(cmd.name, cmd.kind, cmd.pose)
         if why:
             return self._reject(cmd, why)
@@ -121,16 +121,18 @@ class CommandHandlers:
         self._reply(cmd, ReplyKind.DONE)
 
     def _on_SelectFrame(self, cmd: c.SelectFrame) -> None:
-        if self.motion is not None and self.motion.continuous:
-            return self._reject(cmd, "the jog frame cannot change during a jog")
+        v = guards.can_select_frame(self._status_now(), cmd.name)
+        if not v:
+            return self._reject(cmd, v)
         why = self.frames.select_frame(cmd.name)
         if why:
             return self._reject(cmd, why)
         self._reply(cmd, ReplyKind.DONE)
 
     def _on_SelectTool(self, cmd: c.SelectTool) -> None:
-        if cmd.name in self.frames.tools and self._moving_or_queued():
-            return self._reject(cmd, "the tool can only change at standstill with no motion queued")
+        v = guards.can_select_tool(self._status_now(), cmd.name)
+        if not v:
+            return self._reject(cmd, v)
         why = self.frames.select_tool(cmd.name)
         if why:
             return self._reject(cmd, why)
@@ -212,8 +214,9 @@ class CommandHandlers:
         self.stop_waiters.append(Waiter(cmd.id, cmd.type_name))
 
     def _on_ReleaseStop(self, cmd: c.ReleaseStop) -> None:
-        if not self.stop_held:
-            return self._reject(cmd, "no stop is held")
+        v = guards.can_release_stop(self._status_now())
+        if not v:
+            return self._reject(cmd, v)
         self.stop_held = False
         self._reply(cmd, ReplyKind.DONE)
 
@@ -249,14 +252,18 @@ class CommandHandlers:
         self._reply(cmd, ReplyKind.DONE)
 
     def _on_StartRecording(self, cmd: c.StartRecording) -> None:
-        err = self.recorder.start(str(cmd.path))
+        v = guards.can_start_recording(self._status_now())
+        if not v:
+            return self._reject(cmd, v)
+        err = self.recorder.start(os.fspath(cmd.path))
         if err:
             return self._reject(cmd, err)
         self._reply(cmd, ReplyKind.DONE)
 
     def _on_StopRecording(self, cmd: c.StopRecording) -> None:
-        if not self.recorder.streaming:
-            return self._reject(cmd, "not recording")
+        v = guards.can_stop_recording(self._status_now())
+        if not v:
+            return self._reject(cmd, v)
         path = self.recorder.stop()
         failed = self.recorder.take_error()
         if failed:
@@ -270,10 +277,10 @@ class CommandHandlers:
         self._reply(cmd, ReplyKind.DONE)
 
     def _on_SetCompensation(self, cmd: c.SetCompensation) -> None:
-        if self.drives.any_enabled:
-            return self._reject(cmd, "switch the power off before changing the coupling "
-                                     "compensation (the setpoints would jump)")
-        self.drives.compensation = bool(cmd.enabled)
+        v = guards.can_set_compensation(self._status_now(), cmd.enabled)
+        if not v:
+            return self._reject(cmd, v)
+        self.drives.compensation = cmd.enabled
         self.drives.read()
         self.cmd_q = self.drives.act_q
         self._reply(cmd, ReplyKind.DONE)

@@ -187,6 +187,11 @@ class MotionWorker(CommandHandlers, threading.Thread):
             cls: getattr(self, "_on_" + cls.__name__)
             for cls in c.Command.__subclasses__() if hasattr(self, "_on_" + cls.__name__)}
 
+    @property
+    def bus(self) -> DriveBus:
+        """The drive bus (the simulated cell's plant, for tests and the soak)."""
+        return self.drives.bus
+
     # ---- outgoing ------------------------------------------------------------------
     def _emit(self, item: Reply | Event) -> None:
         """Replies and events leave after the cycle's status is published, so a
@@ -454,12 +459,12 @@ class MotionWorker(CommandHandlers, threading.Thread):
         if handler is None:
             self._reply(cmd, ReplyKind.REJECTED, f"unknown command {cmd.type_name}")
             return
+        if not isinstance(cmd, c.Heartbeat | c.HoldToRun):
+            self.last_id = cmd.id
         malformed = c.validate(cmd)
         if malformed:
             self._reply(cmd, ReplyKind.REJECTED, malformed)
             return
-        if not isinstance(cmd, c.Heartbeat | c.HoldToRun):
-            self.last_id = cmd.id
         try:
             handler(cmd)
         except Exception:

@@ -10,8 +10,6 @@ import dataclasses
 import time
 from pathlib import Path
 
-import pytest
-
 from er50hmi.motion import commands as c
 from er50hmi.motion.cell import Cell
 from er50hmi.motion.status import GroupState, Reply, ReplyKind, Severity, Status
@@ -154,8 +152,6 @@ class Hostile:
     __eq__ = __hash__ = __repr__ = __int__ = __index__ = _boom  # type: ignore[assignment]
 
 
-@pytest.mark.xfail(strict=True, reason="needs worker change: a command whose id fails "
-                   "commands.check_id() is answered by a 'bad_command' event, not a reply")
 def test_a_command_with_a_malformed_id_is_reported_as_an_event() -> None:
     """A reply is addressed by id: to a malformed id it cannot be (an unhashable one
     ends the client's event thread today). The worker reports it as an event naming
@@ -182,8 +178,6 @@ def test_a_command_with_a_malformed_id_is_reported_as_an_event() -> None:
         cell.close(timeout_s=2.0)
 
 
-@pytest.mark.xfail(strict=True, reason="needs worker change: Power(on=False) while a "
-                   "Power(on=True) is pending cancels it (the guard sees the drives still off)")
 def test_power_off_in_the_same_cycle_as_power_on_wins() -> None:
     with sim_cell() as cell:
         on, off = c.Power(on=True), c.Power(on=False)
@@ -195,9 +189,6 @@ def test_power_off_in_the_same_cycle_as_power_on_wins() -> None:
         assert not st.powered and st.group_state is GroupState.DISABLED
 
 
-@pytest.mark.xfail(strict=True, reason="needs worker change: Power(on=True) while a "
-                   "Power(on=False) is pending is refused as 'switching off' (the guard sees "
-                   "the drives still on)")
 def test_power_on_in_the_same_cycle_as_power_off_is_refused_as_switching_off() -> None:
     with sim_cell() as cell:
         power_on(cell)
@@ -221,9 +212,6 @@ def test_a_command_built_past_its_constructor_is_still_checked() -> None:
         assert_healthy(cell)
 
 
-@pytest.mark.xfail(strict=True, reason="needs worker change: _on_SetCompensation asks "
-                   "guards.can_set_compensation() (it re-reads the feedback and re-seats the "
-                   "setpoint even when nothing changes)")
 def test_set_compensation_to_what_it_already_is_is_refused() -> None:
     with sim_cell() as cell:
         same = c.SetCompensation(enabled=True)
@@ -233,9 +221,6 @@ def test_set_compensation_to_what_it_already_is_is_refused() -> None:
         assert cell.status().compensation
 
 
-@pytest.mark.xfail(strict=True, reason="needs worker change: _on_StartRecording passes "
-                   "os.fspath(cmd.path) to the recorder (a pathlib path is a well-formed "
-                   "path, but Status.recording and the reply reason are str)")
 def test_a_pathlib_recording_path_is_reported_as_text(tmp_path: Path) -> None:
     with sim_cell() as cell:
         done(cell, c.StartRecording(tmp_path / "cycles.csv"))

@@ -62,7 +62,9 @@ def test_communication_loss_error_stops_and_reset_after_restore_recovers() -> No
         wait_status(cell, lambda s: s.progress > 0.2, what="20 %")
         done(cell, c.InjectFault(kind="comm_loss"))
         failed = cell.wait(move)
-        wait_status(cell, lambda s: s.group_state is GroupState.ERROR_STOP, 5.0)
+        # A reset is refused while the robot still brakes: wait for the ramp's end.
+        wait_status(cell, lambda s: s.group_state is GroupState.ERROR_STOP
+                    and not s.active_command, 5.0, "braked")
         reset_lost = cell.call(c.Reset())
         done(cell, c.InjectFault(kind="comm_restore"))
         reset = cell.call(c.Reset())

@@ -167,13 +167,17 @@ def test_movel_across_the_wrist_singularity_is_rejected_naming_where_and_the_joi
     expect(reply, ReplyKind.REJECTED, "50.0 %", "wrist singularity", "J5")
 
 
-@pytest.mark.parametrize("speed", [0.0, -5.0, 2500.0])
-def test_movel_speed_outside_the_limits_is_rejected(speed: float) -> None:
+@pytest.mark.parametrize(("speed", "says"), [
+    (0.0, "MoveL.speed_mm_s: must be a finite number above 0"),   # malformed: the field
+    (-5.0, "MoveL.speed_mm_s: must be a finite number above 0"),
+    (2500.0, "2000 mm/s"),                                        # the robot's TCP limit
+])
+def test_movel_speed_outside_the_limits_is_rejected(speed: float, says: str) -> None:
     with sim_cell(Q_GENERAL) as cell:
         power_on(cell)
         target = pose_moved(cell.status().tcp_pose, 10.0)
         reply = cell.call(c.MoveL(pose=target, speed_mm_s=speed))
-    expect(reply, ReplyKind.REJECTED, "speed", "2000 mm/s")
+    expect(reply, ReplyKind.REJECTED, "speed", says)
 
 
 def test_override_mid_movel_slows_the_tcp_and_keeps_it_on_the_line(rec_path: Path) -> None:

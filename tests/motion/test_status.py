@@ -138,12 +138,12 @@ def test_every_reply_names_its_command() -> None:
     (c.MoveJ(joints_deg=(0.0, 0.0, 0.0, 0.0, float("nan"), 0.0)), "joints_deg[5]"),
     (c.MoveJ(), "either joints or a pose"),
     (c.MoveL(pose=(1.0, 2.0, 3.0, 4.0, 5.0, 6.0), speed_mm_s=float("inf")), "speed_mm_s"),
-    (c.MoveC(via=(1.0,) * 5, pose=(1.0,) * 6, speed_mm_s=5.0), "MoveC via needs 6"),
-    (c.Dwell(seconds=-1.0), "must be >= 0"),
+    (c.MoveC(via=(1.0,) * 5, pose=(1.0,) * 6, speed_mm_s=5.0), "MoveC.via: needs 6"),
+    (c.Dwell(seconds=-1.0), "Dwell.seconds"),
     (c.MoveJ(pose=(1039.0, 0.0, 1620.0, 180.0, 90.0, 180.0), config=("x", "y", "z")),
-     "configuration must be"),
+     "MoveJ.config: must be"),
     (c.JogJoint(axis=7, direction=1), "no axis 7"),
-    (c.SetOverride(percent=0.0), "outside 1..100"),
+    (c.SetOverride(percent=0.0), "1..100"),
 ])
 def test_malformed_commands_are_rejected_naming_the_field(cmd: c.Command, says: str) -> None:
     """Bad input never crashes the worker or moves the robot: a reply names the field."""

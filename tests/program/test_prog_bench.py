@@ -68,5 +68,7 @@ def test_the_error_program_has_one_error_per_statement() -> None:
     bench = _load()
     src = bench.program_10k_errors(500)
     result = compile_program(src)
-    assert src.count(";") == 500 + 100  # "Wait 1, 2;" has its ';' too, the labels none
-    assert len(result.errors) >= 500
+    assert src.count(";") == 500
+    # 100 of each of the five kinds: just at the cap, so every one is listed.
+    assert len(result.errors) == 500, result.render()[:3000]
+    assert not any(d.message.startswith("... and") for d in result.diagnostics)

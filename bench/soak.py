@@ -126,8 +126,12 @@ STEP_TOLERANCE = 1.05
 # the setpoint taking the actual position, not a jump.
 SNAP_TOLERANCE_DEG = 0.001
 RANGE_TOLERANCE_DEG = 1e-4
-# Speeds recorded with 6 decimals: 1e-6 deg over a 2 ms cycle is 5e-4 deg/s.
-SPEED_TOLERANCE_DEG_S = 0.01
+# "No joint speeds up during an error stop" is judged on the worker's ring, at
+# full precision, to one encoder count per cycle (finer the drives cannot see).
+RAMP_COUNTS_PER_CYCLE = 1.0
+# After an error stop's braking: how long the servos settle (and the ramp is
+# still judged) before the reset.
+SETTLE_S = 0.3
 RESET_STILL_DEG = 0.001
 # Longest a following error may take to trip its drive (error window 2-3 deg,
 # the load drags at 30 deg/s): generous.
@@ -260,12 +264,11 @@ class CycleGate:
 # ---- records -------------------------------------------------------------------------------
 @dataclass
 class StopMark:
-    """An error stop (or lease stop) to judge on the recording."""
+    """An error stop to judge on the recording."""
 
     kind: str
     t_stop_s: float
     t_still_s: float = math.inf
-    ramp: bool = True           # an ErrorStop ramp: no joint speeds up
 
 
 @dataclass
@@ -303,6 +306,7 @@ class Tally:
     setpoint_snaps: int = 0
     max_setpoint_snap_deg: float = 0.0
     stop_ramp_violations: int = 0
+    max_stop_creep_deg: float = 0.0
     joint_range_violations: int = 0
     unexpected_errors: int = 0
     activity_failures: int = 0
@@ -345,7 +349,6 @@ class Soak:
         self._chunk_no = 0
         self._chunk: Path | None = None
         self._prev_row: np.ndarray | None = None
-        self._marks: list[StopMark] = []
         self._resets: list[ResetMark] = []
         self._expected_errors = 0
         # A checksum of when each activity started: equal for equal seeds when the
@@ -490,7 +493,6 @@ class Soak:
             self._analyse(old)
 
     def _analyse(self, path: Path) -> None:
-        marks, self._marks = self._marks, []
         resets, self._resets = self._resets, []
         data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
         path.unlink()
@@ -543,24 +545,6 @@ class Soak:
             r, j = np.argwhere(jump)[0]
             self.violation("jump", f"setpoint jump of J{j + 1} at {t[r + 1]:.4f} s: "
                            f"{dq[r, j]:+.4f} deg in one cycle ({ratio[r, j]:.2f} x max speed)")
-        speed = np.abs(dq) / dts[:, None]
-        for m in marks:
-            if not m.ramp:
-                continue
-            # From the stop cycle to standstill no joint's commanded speed grows.
-            sel = np.flatnonzero((t[1:] >= m.t_stop_s - 1e-7) & (t[1:] <= m.t_still_s + 1e-7))
-            if len(sel) < 2:
-                continue
-            i0 = max(0, sel[0] - 1)
-            seg = speed[i0:sel[-1] + 1]
-            ok_rows = ~to_actual[i0:sel[-1] + 1]
-            grow = (np.diff(seg, axis=0) > SPEED_TOLERANCE_DEG_S) & ok_rows[1:]
-            if grow.any():
-                self.tally.stop_ramp_violations += int(grow.sum())
-                r, j = np.argwhere(grow)[0]
-                self.violation("ramp", f"{m.kind}: J{j + 1} sped up during the stop at "
-                               f"{t[i0 + r + 2]:.4f} s ({seg[r, j]:.3f} -> "
-                               f"{seg[r + 1, j]:.3f} deg/s)")
         for rm in resets:
             sel = (t[1:] >= rm.t_from_s - 1e-7) & (t[1:] <= rm.t_to_s + 1e-7)
             if sel.any():
@@ -569,6 +553,43 @@ class Soak:
                 if moved > RESET_STILL_DEG:
                     self.violation("reset", f"the robot moved {moved:.4f} deg in one cycle around "
                                    f"the reset at {rm.t_from_s:.3f} s")
+
+    def _check_ramp(self, mark: StopMark) -> None:
+        """From the ErrorStop cycle to the end of the settling after standstill, no
+        joint's commanded speed grows, except where a setpoint takes the actual
+        position of an axis that did not move (its drive is off).
+
+        Judged on the worker's ring at full precision (the CSV's 6 decimals are
+        too coarse for a creep of a few thousandths of a degree).
+        """
+        ring = getattr(self.cell.worker, "recorder", None)
+        if ring is None:
+            raise SoakError("the worker has no recorder ring: bench/soak.py needs updating")
+        rows = np.asarray(ring.ring, dtype=float).reshape(-1, len(COLUMNS))
+        t = rows[:, 0]
+        keep = (t >= mark.t_stop_s - 1.5 * self.dt) & (t <= mark.t_still_s + SETTLE_S + 1e-7)
+        rows, t = rows[keep], t[keep]
+        if len(rows) < 3 or t[0] > mark.t_stop_s - 0.5 * self.dt:
+            self.violation("ramp", f"{mark.kind}: the ring no longer holds the stop at "
+                           f"{mark.t_stop_s:.4f} s")
+            return
+        cmd, act = rows[:, 1:7], rows[:, 7:13]
+        dq = np.diff(cmd, axis=0)
+        speed = np.abs(dq) / np.diff(t)[:, None]
+        gap = np.abs(cmd - act)
+        to_actual = ((gap[1:] < SNAP_TOLERANCE_DEG) & (gap[:-1] > gap[1:])
+                     & (np.abs(np.diff(act, axis=0)) < 0.5 * np.abs(dq)))
+        tol = RAMP_COUNTS_PER_CYCLE / (np.asarray(self.robot.counts_per_deg) * self.dt)
+        grow = (np.diff(speed, axis=0) > tol) & ~to_actual[1:]
+        if grow.any():
+            self.tally.stop_ramp_violations += 1
+            r, j = np.argwhere(grow)[0]
+            back = float(np.abs(dq[r + 1:, j]).sum())
+            self.tally.max_stop_creep_deg = max(self.tally.max_stop_creep_deg, back)
+            self.violation("ramp", f"{mark.kind}: J{j + 1}'s commanded speed grows from "
+                           f"{speed[r, j]:.4f} to {speed[r + 1, j]:.4f} deg/s at "
+                           f"{t[r + 2]:.4f} s, {t[r + 2] - mark.t_stop_s:.3f} s after the "
+                           f"ErrorStop; it moves {back:.4f} deg more")
 
     # ---- modes and power ----------------------------------------------------------------
     def _ensure(self, mode: c.OperatingMode) -> None:
@@ -685,7 +706,6 @@ class Soak:
                                f"{onset:.4f} s, the first status in ErrorStop is at "
                                f"{stopped:.4f} s ({delay} cycles)")
         mark = StopMark(kind, stopped)
-        self._marks.append(mark)
         # Standstill: the braking ramp done (and after an E-stop the drives off).
         st = self.until(lambda s: s.group_state is GroupState.ERROR_STOP
                         and s.tcp_speed_mm_s < 1e-9 and s.active_command == ""
@@ -693,7 +713,8 @@ class Soak:
                         f"standstill after the {what}", step_s=self.dt * 5)
         mark.t_still_s = st.t_s
         self.holding = False
-        self.advance(0.3)  # the servos settle on the stopped setpoints
+        self.advance(SETTLE_S)  # the servos settle on the stopped setpoints
+        self._check_ramp(mark)
         if kind == "comm_loss":
             self.must(c.InjectFault(kind="comm_restore"))
             self.advance(0.05)
@@ -913,8 +934,6 @@ class Soak:
                                f"the first status showing it is at {seen:.4f} s "
                                f"({delay} cycles)")
         self.tally.max_stop_delay_cycles = max(self.tally.max_stop_delay_cycles, delay)
-        mark = StopMark("lease_loss", expiry, ramp=False)
-        self._marks.append(mark)
         if jog:
             r = self._finish_manual(cid, "the jog's stop after lease loss", expiry)
             if r.kind is not ReplyKind.DONE:
@@ -1098,6 +1117,7 @@ def soak(robot_seconds: float, seed: int, period_s: float = 0.002,
         "setpoint_snaps": t.setpoint_snaps,
         "max_setpoint_snap_deg": round(t.max_setpoint_snap_deg, 4),
         "stop_ramp_violations": t.stop_ramp_violations,
+        "max_stop_creep_deg": round(t.max_stop_creep_deg, 6),
         "joint_range_violations": t.joint_range_violations,
         "unexpected_errors": t.unexpected_errors,
         "activity_failures": t.activity_failures,

@@ -607,9 +607,8 @@ class Soak:
         return self._deck.pop()
 
     # ---- the schedule --------------------------------------------------------------------
-    def run(self, robot_s: float, between: Callable[[float], None] | None = None) -> None:
-        """Activities back to back for ``robot_s`` of worker time; ``between(elapsed_s)``
-        is called before each one (the memory watch takes its snapshots there)."""
+    def begin(self) -> None:
+        """Sync the clocks, power on, start recording."""
         # Sync the driver's clock with the worker's: a reply makes the worker
         # publish the status of the cycle that handled it.
         self.do(c.ResetCycleStats())
@@ -624,7 +623,19 @@ class Soak:
         self._step(n)
         self.must(c.Power(on=True))
         self._rotate_recording()
-        t0 = self.t_begin = self.t
+        self.t_begin = self.t
+
+    def release(self) -> None:
+        """Stop recording and let the worker run freely (for the Cell to shut it down)."""
+        with contextlib.suppress(Exception):
+            self.send(c.StopRecording())
+        self.gate.release()
+
+    def run(self, robot_s: float, between: Callable[[float], None] | None = None) -> None:
+        """Activities back to back for ``robot_s`` of worker time; ``between(elapsed_s)``
+        is called before each one (the memory watch takes its snapshots there)."""
+        self.begin()
+        t0 = self.t_begin
         while self.t - t0 < robot_s:
             if between is not None:
                 between(self.t - t0)
@@ -705,7 +716,7 @@ class Soak:
                 self.violation("stop", f"{what}: the fault reached the controller at "
                                f"{onset:.4f} s, the first status in ErrorStop is at "
                                f"{stopped:.4f} s ({delay} cycles)")
-        mark = StopMark(kind, stopped)
+        mark = StopMark(what, stopped)
         # Standstill: the braking ramp done (and after an E-stop the drives off).
         st = self.until(lambda s: s.group_state is GroupState.ERROR_STOP
                         and s.tcp_speed_mm_s < 1e-9 and s.active_command == ""
@@ -1076,9 +1087,7 @@ def soak(robot_seconds: float, seed: int, period_s: float = 0.002,
             robot_s = driver.t - driver.t_begin
             memory = watch.finish(robot_s)
             cycles = driver.gate.cycles
-            with contextlib.suppress(Exception):
-                driver.send(c.StopRecording())
-            driver.gate.release()
+            driver.release()
         tally, violations = driver.tally, driver.violations
     finally:
         shutil.rmtree(workdir, ignore_errors=True)

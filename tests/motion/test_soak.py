@@ -22,6 +22,12 @@ from typing import Any
 
 import pytest
 
+from er50hmi.motion import commands as c
+from er50hmi.motion.cell import Cell
+from er50hmi.motion.status import GroupState
+
+from .helpers import AUTOMATIC, Q_GENERAL, ROBOT
+
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "bench"))
 # bench/ is not a package: its modules are imported from the folder.
 import soak as bench_soak
@@ -100,3 +106,35 @@ def test_memory_and_threads_stay_bounded(run: dict[str, Any]) -> None:
             <= bench_soak.TARGET_TRACEMALLOC_TOP_GROWTH_KIB), figures + _why(run)
     assert run["threads_end"] <= run["threads_start"], (
         f"threads {run['threads_start']} -> {run['threads_end']}: " + _why(run))
+
+
+# ---- the defect the soak found, reduced ---------------------------------------------------
+FAR = (-60.0, 20.0, 100.0, -80.0, 100.0, -100.0)
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "worker defect found by the soak (issue #7 section 6): after the braking ramp of an "
+    "ErrorStop with one drive in fault, the setpoints of the healthy axes take their "
+    "lagging actual positions every cycle (_motion_target returns act_q while not "
+    "powered), so they creep back by their following lag instead of holding the "
+    "stopped setpoints (the E-stop path waits for the servos to settle)"))
+def test_an_error_stop_from_a_drive_fault_holds_the_healthy_axes_still(
+        tmp_path: Path) -> None:
+    """At the default 2 ms, a drive fault on A1 at 30 % of a 50 % MoveJ: from the
+    ErrorStop cycle to 0.3 s after standstill no joint's commanded speed grows by
+    more than one encoder count per cycle (judged on the worker's ring)."""
+    with Cell(transport="thread", sim_time=True, mode=AUTOMATIC,
+              initial_joints_deg=Q_GENERAL) as cell:
+        driver = bench_soak.Soak(cell, SEED, ROBOT, {}, tmp_path)
+        try:
+            driver.begin()
+            driver.send(c.MoveJ(joints_deg=FAR, speed_percent=50.0))
+            driver.until(lambda s: s.progress > 0.3, 20.0, "30 % of the MoveJ")
+            driver.rng.seed(0)
+            driver._inject("drive_fault")
+            st = cell.status()
+        finally:
+            driver.release()
+    assert st.group_state in (GroupState.DISABLED, GroupState.STANDBY), st.error
+    assert driver.tally.faults_stopped_within_one_cycle == 1, driver.violations
+    assert driver.tally.stop_ramp_violations == 0, "\n".join(driver.violations)

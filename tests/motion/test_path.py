@@ -12,8 +12,11 @@ from er50hmi.motion.path import (
     ArcPath,
     LinePath,
     PathError,
+    PathFailure,
     check_path,
+    drive,
     find_start,
+    iter_check_path,
     sample_count,
 )
 
@@ -201,3 +204,26 @@ def test_find_start_finds_a_feasible_configuration() -> None:
     q, chk = find_start(ROBOT, LinePath(t0, t1), Q_GENERAL)
     assert q is not None and chk.ok
     assert np.allclose(q, Q_GENERAL, atol=1e-6)  # the nearest solution is the start itself
+
+
+def test_a_failure_has_a_kind_member_and_its_detail_without_the_location() -> None:
+    """Callers compose messages from fields (kind, fraction, joint, detail), never by
+    parsing the reason; the str Enum keeps comparisons with the old strings working."""
+    q0 = (15.0, -20.0, 30.0, 10.0, 10.0, 20.0)
+    line = LinePath(ROBOT.forward(q0), ROBOT.forward((15.0, -20.0, 30.0, 10.0, -10.0, 20.0)))
+    chk = check_path(ROBOT, line, q0)
+    assert chk.kind is PathFailure.SINGULAR and chk.kind == "singular"
+    assert chk.detail.startswith("wrist singularity (J5 = ")
+    assert chk.reason == f"at 50.0 % of the line: {chk.detail}"
+    ok = check_path(ROBOT, LinePath(ROBOT.forward(Q_GENERAL), ROBOT.forward(Q_GENERAL) + np.array(
+        [[0, 0, 0, 50.0], [0, 0, 0, 0], [0, 0, 0, 0], [0, 0, 0, 0]])), Q_GENERAL)
+    assert ok.ok and ok.kind is PathFailure.OK and ok.detail == ""
+
+
+def test_drive_runs_a_planning_generator_to_its_value() -> None:
+    t0 = ROBOT.forward(Q_GENERAL)
+    t1 = t0.copy()
+    t1[:3, 3] += (50.0, 0.0, 0.0)
+    line = LinePath(t0, t1)
+    stepped = drive(iter_check_path(ROBOT, line, Q_GENERAL))
+    assert stepped == check_path(ROBOT, line, Q_GENERAL) and stepped.ok

@@ -121,9 +121,10 @@ SLICE_S = 0.025
 # A commanded step may exceed max speed x period by this factor (the worker's
 # own speed monitor allows 2 %; CSV rounding is far below).
 STEP_TOLERANCE = 1.05
-# A setpoint that lands within this of the actual position of an axis that did
-# not move (a braked axis: its recorded position repeats to the 6th decimal) is
-# the setpoint taking the actual position, not a jump.
+# A setpoint that lands within this of the actual position, from further off,
+# while the actual did not make the step itself (a braked axis, or one that a
+# load dragged away before its drive faulted), is the setpoint taking the
+# actual position, not a jump.
 SNAP_TOLERANCE_DEG = 0.001
 RANGE_TOLERANCE_DEG = 1e-4
 # "No joint speeds up during an error stop" is judged on the worker's ring, at
@@ -177,9 +178,10 @@ class CycleGate:
         if cell.transport != "thread" or not cell.config.sim_time:
             raise ValueError("the cycle gate needs a thread-transport cell on simulated time")
         port = getattr(cell, "_port", None)
-        if port is None or not all(hasattr(port, n) for n in ("poll", "wait", "emit")):
-            raise SoakError("the Cell's thread transport has no port with poll/wait/emit: "
-                            "bench/soak.py's CycleGate needs updating")
+        if port is None or not all(hasattr(port, n)
+                                   for n in ("poll", "wait", "emit", "commands")):
+            raise SoakError("the Cell's thread transport has no port with poll/wait/emit "
+                            "and a commands queue: bench/soak.py's CycleGate needs updating")
         self.cell = cell
         self.port = port
         self.dt = cell.config.period_s
@@ -332,6 +334,10 @@ class Soak:
         self.vmax = np.array(self.model.max_speed_deg_s, dtype=float)
         self.lo = np.array(self.model.min_deg, dtype=float)
         self.hi = np.array(self.model.max_deg, dtype=float)
+        self.bus: Any = getattr(cell.worker, "bus", None)
+        if self.bus is None or not hasattr(self.bus, "inputs"):
+            raise SoakError("the worker exposes no simulated bus (worker.bus.inputs): "
+                            "bench/soak.py needs updating")
         self.gate = CycleGate(cell)
         self.tally = Tally()
         self.violations: list[str] = []
@@ -354,10 +360,6 @@ class Soak:
         # A checksum of when each activity started: equal for equal seeds when the
         # run replays exactly.
         self._digest = 0
-        self.bus: Any = getattr(cell.worker, "bus", None)
-        if self.bus is None or not hasattr(self.bus, "inputs"):
-            raise SoakError("the worker exposes no simulated bus (worker.bus.inputs): "
-                            "bench/soak.py needs updating")
         # The worker may be in its idle wait from before the gate: let it park.
         self.gate.grant(0)
 
@@ -1082,12 +1084,19 @@ def soak(robot_seconds: float, seed: int, period_s: float = 0.002,
                 driver.run(robot_seconds, between)
             except SoakError as exc:
                 fatal = str(exc)
-            threads_end = threading.active_count()
-            threads_max = max(threads_max, threads_end)
-            robot_s = driver.t - driver.t_begin
-            memory = watch.finish(robot_s)
-            cycles = driver.gate.cycles
-            driver.release()
+            except Exception as exc:  # a bug in the driver or a surprise from the cell
+                import traceback
+
+                last = traceback.extract_tb(exc.__traceback__)[-1]
+                fatal = (f"{driver.where()}: internal error {type(exc).__name__}: {exc} "
+                         f"({Path(last.filename).name}:{last.lineno})")
+            finally:
+                threads_end = threading.active_count()
+                threads_max = max(threads_max, threads_end)
+                robot_s = driver.t - driver.t_begin
+                memory = watch.finish(robot_s)
+                cycles = driver.gate.cycles
+                driver.release()
         tally, violations = driver.tally, driver.violations
     finally:
         shutil.rmtree(workdir, ignore_errors=True)
@@ -1113,6 +1122,7 @@ def soak(robot_seconds: float, seed: int, period_s: float = 0.002,
         "faults_injected": t.faults_injected,
         **{f"faults_{k}": v for k, v in t.by_kind.items()},
         "faults_stopped_within_one_cycle": t.faults_stopped_within_one_cycle,
+        "lease_stops_within_one_cycle": t.lease_stops_within_one_cycle,
         "max_stop_delay_cycles": t.max_stop_delay_cycles,
         "max_fault_onset_cycles": t.max_fault_onset_cycles,
         "max_manual_stop_s": round(t.max_manual_stop_s, 4),
@@ -1192,6 +1202,9 @@ def main(argv: list[str] | None = None) -> None:
     except SoakError as exc:
         print(f"soak: {exc}", file=sys.stderr)
         sys.exit(1)
+    except KeyboardInterrupt:
+        print("soak: interrupted", file=sys.stderr)
+        sys.exit(130)
     finish(result, missed(result), sys.argv[1:] if argv is None else argv)
 
 

@@ -407,6 +407,9 @@ class ProgramStore:
         if name != name.strip():
             raise ProgramFileError(f"program name '{shown}' must not start or end with spaces",
                                    name)
+        if name.endswith("."):
+            # Windows drops a trailing dot, and "x." + ".txt" would hold "..".
+            raise ProgramFileError(f"program name '{shown}' must not end with '.'", name)
         if not name.lower().endswith(".txt"):
             name += ".txt"
         size = len(name.encode("utf-8"))

@@ -300,6 +300,8 @@ def mutated(draw: st.DrawFn) -> tuple[dict[str, Any], list[str]]:
             old = parent[path[-1]]
         except (KeyError, IndexError, TypeError):
             continue   # an earlier mutation removed or replaced it
+        if not isinstance(parent, (dict, list)):
+            continue   # ... with a string, which indexes too
         op = draw(st.sampled_from(["replace", "replace", "replace", "scale", "delete", "add"]))
         if op == "add" and isinstance(old, dict):
             key = draw(NEW_KEYS)

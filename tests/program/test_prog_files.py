@@ -51,7 +51,7 @@ def test_new_open_save_roundtrip(store: ProgramStore) -> None:
 
 
 @pytest.mark.parametrize("name", ["../evil", "a/b", "a\\b", "..", "x..y", ".hidden", "",
-                                  "con", "bad:name", "tab\tname"])
+                                  "con", "bad:name", "tab\tname", "trailing.", "0."])
 def test_names_that_leave_the_folder_are_refused(store: ProgramStore, name: str) -> None:
     with pytest.raises(ProgramFileError) as err:
         store.open(name)

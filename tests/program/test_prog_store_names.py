@@ -163,6 +163,7 @@ def test_every_name_that_passes_the_check_can_be_saved(name: str) -> None:
             assert len(str(exc)) < 600
             return
         assert len(fname.encode("utf-8")) <= MAX_NAME_BYTES
+        assert store.normalize(fname) == fname     # a checked name passes again as it is
         store.new(name, "Wait 1;\n")
         store.save(name, "Wait 2;\n")
         assert store.list() == [fname]

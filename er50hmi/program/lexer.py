@@ -23,6 +23,7 @@ import math
 import re
 import unicodedata
 from dataclasses import dataclass
+from typing import NamedTuple
 
 from lark import Token
 
@@ -114,9 +115,11 @@ class Comment:
     end_pos: int
 
 
-@dataclass(frozen=True)
-class Chunk:
-    """The tokens of one statement (plus any labels before it) and its ``;``."""
+class Chunk(NamedTuple):
+    """The tokens of one statement (plus any labels before it) and its ``;``.
+
+    A NamedTuple: a file of 1,000,000 ``;`` makes as many (a frozen dataclass
+    costs microseconds more each)."""
 
     tokens: list[Token]
     semi: Token | None  # None: the file ended before a ';'

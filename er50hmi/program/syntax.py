@@ -27,6 +27,7 @@ import difflib
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from functools import cache
+from typing import NamedTuple
 
 from lark import Lark, Token, Transformer
 from lark.exceptions import UnexpectedInput
@@ -76,8 +77,10 @@ MAX_STATEMENT_TOKENS = 1_000
 
 
 # ---- syntax tree -------------------------------------------------------------------
-@dataclass(frozen=True, slots=True)
-class Span:
+class Span(NamedTuple):
+    """Where a node is; a NamedTuple, as one is made per token (cheaper than a frozen
+    dataclass by a few microseconds, which a 1 MB file multiplies by a million)."""
+
     line: int
     col: int
     end_line: int

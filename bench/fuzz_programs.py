@@ -41,6 +41,7 @@ from er50hmi.program.files import BOM  # noqa: E402
 from er50hmi.program.lexer import split_lines  # noqa: E402
 
 MAX_COMPILE_S = 2.0
+SLOWEST_SHOWN = 5
 MUTATIONS = ("byte_flip", "duplicate_token", "delete_token", "huge_number", "unicode",
              "line_endings", "truncate", "swap_lines", "insert_keyword")
 HUGE_NUMBERS = ("1e999", "-1e999", "1e308", "-1e308", "1e300", "1e16", "-1e16", "1e-320",
@@ -171,6 +172,13 @@ class FuzzStats:
     times: list[float] = field(default_factory=list)
     mutations: Counter = field(default_factory=Counter)  # type: ignore[type-arg]
     failures: list[str] = field(default_factory=list)
+    slowest: list[tuple[float, str]] = field(default_factory=list)  # (s, how to reproduce)
+
+    def timed(self, dt: float, where: str) -> None:
+        self.times.append(dt)
+        self.slowest.append((dt, where))
+        if len(self.slowest) > 50:
+            self.slowest = sorted(self.slowest, reverse=True)[:SLOWEST_SHOWN]
 
     def summary(self) -> dict[str, object]:
         ts = sorted(self.times)
@@ -183,6 +191,8 @@ class FuzzStats:
             "max_compile_s": round(ts[-1], 4) if ts else 0.0,
             "p99_compile_s": round(p99, 4),
             "mean_compile_s": round(sum(ts) / len(ts), 5) if ts else 0.0,
+            "slowest": [f"{dt:.3f} s {where}"
+                        for dt, where in sorted(self.slowest, reverse=True)[:SLOWEST_SHOWN]],
             "mutations": dict(sorted(self.mutations.items())),
         }
 
@@ -198,9 +208,9 @@ def run(count: int, seed: int, robot: Robot, only: int | None = None,
         diags = check_source(data, f"mutant{i}.txt", robot)
         dt = time.perf_counter() - t0
         stats.count += 1
-        stats.times.append(dt)
         stats.mutations.update(applied)
         where = f"--seed {seed} --only {i} (from {name}, {'+'.join(applied)})"
+        stats.timed(dt, where)
         internal = [d for d in diags if "internal compiler error" in d.message]
         if internal:
             stats.internal_errors += 1

@@ -4,7 +4,8 @@ teach points and the ``check`` command.
 Headless (no Qt). The public API the CLI, the executor and the HMI use:
 
 - :func:`compile_program` -> :class:`CompileResult` (``ok``, ``diagnostics``,
-  ``program``, ``points``); :class:`Diagnostic` with ``render()``.
+  ``program``, ``points``); :class:`Diagnostic` with ``render()``; programs
+  over :data:`MAX_PROGRAM_BYTES` are refused unparsed.
 - The steps of a :class:`Program`: :class:`MoveJ`, :class:`MoveL`,
   :class:`MoveC`, :class:`Wait`, :class:`Jump`; :func:`execution_order`
   gives the Jump semantics.
@@ -16,7 +17,12 @@ Headless (no Qt). The public API the CLI, the executor and the HMI use:
 """
 
 from er50hmi.program.check import check_files
-from er50hmi.program.compiler import DEFAULT_LINEAR_SPEED_MM_S, KEYWORDS, compile_program
+from er50hmi.program.compiler import (
+    DEFAULT_LINEAR_SPEED_MM_S,
+    KEYWORDS,
+    MAX_PROGRAM_BYTES,
+    compile_program,
+)
 from er50hmi.program.diagnostics import Diagnostic, Severity
 from er50hmi.program.files import Fingerprint, OpenedProgram, ProgramFileError, ProgramStore
 from er50hmi.program.model import (
@@ -46,7 +52,8 @@ from er50hmi.program.teach import (
 )
 
 __all__ = [
-    "DEFAULT_LINEAR_SPEED_MM_S", "KEYWORDS", "CompileResult", "Diagnostic", "Fingerprint",
+    "DEFAULT_LINEAR_SPEED_MM_S", "KEYWORDS", "MAX_PROGRAM_BYTES", "CompileResult", "Diagnostic",
+    "Fingerprint",
     "Jump", "MoveC", "MoveJ", "MoveL", "OpenedProgram", "PointDecl", "Program",
     "ProgramFileError", "ProgramStore", "Severity", "Step", "TeachError", "TeachPoint", "Wait",
     "add_point", "check_files", "compile_program", "delete_point", "execution_order",

@@ -33,12 +33,15 @@ from dataclasses import asdict, dataclass, replace
 from typing import Any
 
 from er50hmi.motion import commands as c
-from er50hmi.motion.status import Event, Reply, ReplyKind, Severity, Status
+from er50hmi.motion.status import Event, EventCode, Reply, ReplyKind, Severity, Status
 from er50hmi.motion.stopword import is_stop
 
+# The caller's thread sends a heartbeat at most this often (from its own calls).
 HEARTBEAT_PERIOD_S = 0.1
+# A held enabling switch is renewed at most this often by the holder's own calls.
 LEASE_RENEW_S = 0.04
-LOST_AFTER_S = 1.0
+# While waiting, the holder's thread wakes this often to renew.
+_WAIT_SLICE_S = 0.02
 STATUS_CAPACITY = 16384
 SPIN_MAX_S = 150e-6
 REPLY_MEMORY = 20000
@@ -56,6 +59,8 @@ class CellConfig:
     realtime: bool = True
     bus: str = "sim"
     samples_history_s: float = 60.0   # the sample ring holds at least this much (s)
+    heartbeat_timeout_s: float = 0.5  # no client heartbeat this long: motion pauses
+    not_responding_s: float = 0.3     # no new status this long: "controller not responding"
 
 
 class ControllerLost(RuntimeError):
@@ -129,6 +134,7 @@ def _build_worker(cfg: CellConfig, port: Any, realtime: tuple[bool, str],
     spin = min(SPIN_MAX_S, 0.1 * cfg.period_s) if (heartbeat and realtime[0]) else 0.0
     wcfg = WorkerConfig(period_s=cfg.period_s, sim_time=cfg.sim_time,
                         publish_every=publish_every, heartbeat=heartbeat,
+                        heartbeat_timeout_s=cfg.heartbeat_timeout_s,
                         realtime=realtime, mode=cfg.mode, spin_s=spin)
     if samples is None:
         from er50hmi.motion.samples import SampleRing, capacity_for
@@ -187,7 +193,8 @@ class Cell:
                  initial_joints_deg: Sequence[float] | None = None,
                  mode: c.OperatingMode = c.OperatingMode.MANUAL,
                  realtime: bool = True, bus: str = "sim",
-                 samples_history_s: float = 60.0) -> None:
+                 samples_history_s: float = 60.0, heartbeat_timeout_s: float = 0.5,
+                 not_responding_s: float = 0.3) -> None:
         if transport not in ("thread", "process"):
             raise ValueError(f"transport must be 'thread' or 'process', not {transport!r}")
         if transport == "process" and sim_time:
@@ -195,7 +202,8 @@ class Cell:
         self.transport = transport
         self.config = CellConfig(period_s, sim_time, robot_file,
                                  tuple(initial_joints_deg) if initial_joints_deg else None,
-                                 mode, realtime, bus, samples_history_s)
+                                 mode, realtime, bus, samples_history_s,
+                                 heartbeat_timeout_s, not_responding_s)
         # Replies by command id, the newest REPLY_MEMORY ids (a cell runs for weeks).
         self._replies: OrderedDict[int, list[Reply]] = OrderedDict()
         self._cond = threading.Condition()
@@ -207,7 +215,12 @@ class Cell:
         self._lost_reason = ""
         self._last_status = Status()
         self._last_seq_change = time.monotonic()
-        self._hold = threading.Event()
+        # The watchdogs' threads: the caller's (heartbeat) and the holder's (lease).
+        self._caller: int | None = None
+        self._holder: int | None = None
+        self._last_beat = 0.0
+        self._last_renew = 0.0
+        self._not_responding = False
         self.worker: Any = None
         self._proc: Any = None
         self._started = False
@@ -217,6 +230,7 @@ class Cell:
         if self._started:
             return self
         self._started = True
+        self._caller = threading.get_ident()
         if self.transport == "thread":
             from er50hmi.motion.stopword import StopWatch, StopWord
 
@@ -261,9 +275,7 @@ class Cell:
             from er50hmi.motion.samples import SharedSampleReader
 
             self._samples = SharedSampleReader(self._shm_name + "-samples")
-            self._spawn(self._heartbeat_loop, "er50-heartbeat")
         self._spawn(self._outbox_loop, "er50-events")
-        self._spawn(self._lease_loop, "er50-lease")
         # Wait for the first status so callers see real joints.
         deadline = time.monotonic() + 10.0
         while self.status().seq == 0 and time.monotonic() < deadline and not self._lost:
@@ -279,7 +291,7 @@ class Cell:
         """Stop motion, disable the drives, end the worker (and its process)."""
         if not self._started:
             return
-        self._hold.clear()
+        self._holder = None
         if not self._lost:
             with contextlib.suppress(Exception):
                 self.call(c.Shutdown(), timeout_s=timeout_s)
@@ -354,34 +366,99 @@ class Cell:
             return
         self._lost = True
         self._lost_reason = reason
-        ev = Event(self._last_status.t_s, Severity.ERROR, "controller_lost",
+        ev = Event(self._last_status.t_s, Severity.ERROR, EventCode.CONTROLLER_LOST,
                    f"controller lost: {reason}")
         self._dispatch(ev)
         with self._cond:
             self._cond.notify_all()
-
-    def _heartbeat_loop(self) -> None:
-        while not self._stop.wait(HEARTBEAT_PERIOD_S):
-            if self._lost:
-                return
-            self._check_alive()
-            with contextlib.suppress(Exception):
-                self._commands.put(c.Heartbeat())
-
-    def _lease_loop(self) -> None:
-        while not self._stop.is_set():
-            if self._hold.wait(0.1) and not self._lost:
-                with contextlib.suppress(Exception):
-                    self._commands.put(c.HoldToRun())
-                time.sleep(LEASE_RENEW_S)
 
     # ---- the API -----------------------------------------------------------------------------
     @property
     def lost(self) -> bool:
         return self._lost
 
+    # ---- the watchdogs: the caller's thread and the holder's ----------------------------------
+    def _tick(self) -> None:
+        """Every API call from the caller's thread is a heartbeat (at most every 100 ms);
+        every call from the holder's thread renews the lease (at most every 40 ms). A
+        thread that stops calling stops both: a frozen GUI stops the robot."""
+        if self._lost or not self._started:
+            return
+        me = threading.get_ident()
+        now = time.monotonic()
+        if me == self._caller and now - self._last_beat >= HEARTBEAT_PERIOD_S:
+            self._last_beat = now
+            self._commands.put(c.Heartbeat())
+        if me == self._holder and now - self._last_renew >= LEASE_RENEW_S:
+            self._last_renew = now
+            self._commands.put(c.HoldToRun())
+
+    def claim_heartbeat(self) -> None:
+        """From now on the calling thread is the one whose calls are the heartbeat
+        (by default the thread that started the cell)."""
+        self._caller = threading.get_ident()
+
+    def heartbeat(self) -> None:
+        """The caller is alive (the HMI's timer calls this, or any other call, every tick).
+
+        Only the caller's thread keeps the robot going: from another thread this raises."""
+        if threading.get_ident() != self._caller:
+            raise RuntimeError("heartbeat() from a thread that is not the cell's caller: "
+                               "call claim_heartbeat() from the thread that watches the robot")
+        self._last_beat = 0.0
+        self._tick()
+
+    def hold_to_run(self, active: bool) -> None:
+        """Press (True) or release (False) the enabling switch from the calling thread.
+
+        While pressed, that thread's calls renew the lease (``renew_lease()``, the
+        waiting calls, ``status()``); when it stops calling, the lease runs out within
+        0.1 s and a jog stops, a MANUAL motion pauses on its path. Releasing ends the
+        lease at once and releases a jog through the stop channel."""
+        if self._lost:
+            self._holder = None
+            return
+        if active:
+            self._holder = threading.get_ident()
+            self._last_renew = time.monotonic()
+            self._commands.put(c.HoldToRun())
+        elif self._holder is not None:
+            self._holder = None
+            self.send(c.JogStop())
+            self._commands.put(c.HoldToRun(duration_s=0.0))
+
+    def renew_lease(self) -> None:
+        """The enabling switch is still pressed (call at least every 0.1 s while held)."""
+        if threading.get_ident() != self._holder:
+            raise RuntimeError("renew_lease() from a thread that does not hold the enabling "
+                               "switch: hold_to_run(True) from the observing thread first")
+        self._last_renew = 0.0
+        self._tick()
+
+    @contextlib.contextmanager
+    def held(self) -> Iterator[None]:
+        """The enabling switch pressed for the block, renewed by this thread's calls."""
+        self.hold_to_run(True)
+        try:
+            yield
+        finally:
+            self.hold_to_run(False)
+
+    def keep_alive(self, seconds: float) -> None:
+        """Wait ``seconds`` while renewing what this thread owns (heartbeat, lease):
+        a script's or test's ``sleep`` that keeps its controls pressed."""
+        end = time.monotonic() + seconds
+        while True:
+            self._tick()
+            left = end - time.monotonic()
+            if left <= 0:
+                return
+            time.sleep(min(left, _WAIT_SLICE_S))
+
+    # ---- the API -------------------------------------------------------------------------
     def send(self, cmd: c.Command) -> int:
         """Queue a command; returns its id. Refused at once when the controller is lost."""
+        self._tick()
         if self._lost:
             self._dispatch(Reply(cmd.id, ReplyKind.REJECTED,
                                  f"controller lost: {self._lost_reason}", cmd.type_name))
@@ -424,13 +501,17 @@ class Cell:
                 if left <= 0:
                     return Reply(command_id, ReplyKind.FAILED,
                                  f"no answer within {timeout_s:g} s")
-                self._cond.wait(min(left, 0.1))
+                self._tick()
+                self._cond.wait(min(left, _WAIT_SLICE_S))
 
     def call(self, cmd: c.Command, timeout_s: float = 60.0) -> Reply:
         return self.wait(self.send(cmd), timeout_s)
 
     def status(self) -> Status:
-        """The latest snapshot (immutable). ``controller_lost`` is set when lost."""
+        """The latest snapshot (immutable). ``controller_lost`` is set when lost;
+        ``controller_not_responding`` when the snapshot has not changed for
+        ``not_responding_s`` (real time only)."""
+        self._tick()
         if self.transport == "thread":
             st = self._port.latest if self._started or self.worker else self._last_status
         else:
@@ -440,11 +521,25 @@ class Cell:
                     got = self._reader.read_obj()
                     if got is not None:
                         st = got
+        now = time.monotonic()
         if st.seq != self._last_status.seq:
-            self._last_seq_change = time.monotonic()
+            self._last_seq_change = now
         self._last_status = st
         if self._lost:
-            st = replace(st, controller_lost=True, error=f"controller lost: {self._lost_reason}")
+            return replace(st, controller_lost=True,
+                           error=f"controller lost: {self._lost_reason}")
+        if not self.config.sim_time and self._started:
+            stalled = now - self._last_seq_change > self.config.not_responding_s
+            if stalled != self._not_responding:
+                self._not_responding = stalled
+                self._dispatch(Event(st.t_s, Severity.ERROR if stalled else Severity.INFO,
+                                     EventCode.NOT_RESPONDING if stalled
+                                     else EventCode.RESPONDING,
+                                     "controller not responding: no new status for "
+                                     f"{now - self._last_seq_change:.2f} s" if stalled
+                                     else "controller responding again"))
+            if stalled:
+                return replace(st, controller_not_responding=True)
         return st
 
     def samples_since(self, seq: int) -> tuple[Any, int, int]:
@@ -454,6 +549,7 @@ class Cell:
         Start with ``seq=0`` (everything the ring still holds, the loss counted
         from the first cycle) or with ``cell.samples_head()`` (only what comes
         next). Safe to call from any thread."""
+        self._tick()
         return self._samples.samples_since(seq)
 
     def samples_head(self) -> int:
@@ -474,23 +570,6 @@ class Cell:
     def remove_listener(self, fn: Callable[[Event | Reply], None]) -> None:
         with contextlib.suppress(ValueError):
             self._listeners.remove(fn)
-
-    def hold_to_run(self, active: bool) -> None:
-        """Press (True) or release (False) the enabling switch; renewed every 40 ms."""
-        if active:
-            if not self._lost:
-                self._commands.put(c.HoldToRun())
-            self._hold.set()
-        else:
-            self._hold.clear()
-
-    @contextlib.contextmanager
-    def held(self) -> Iterator[None]:
-        self.hold_to_run(True)
-        try:
-            yield
-        finally:
-            self.hold_to_run(False)
 
     def wait_until(self, predicate: Callable[[Status], bool], timeout_s: float = 10.0,
                    poll_s: float = 0.002) -> Status | None:

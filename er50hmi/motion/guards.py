@@ -33,9 +33,19 @@ def _no(reason: str) -> Verdict:
     return Verdict(False, reason)
 
 
-def _common(s: Status) -> Verdict | None:
+def _unreachable(s: Status) -> Verdict | None:
+    """The controller cannot be told anything reliably (only the E-stop is sent anyway)."""
     if s.controller_lost:
         return _no("controller lost: the motion process is not running")
+    if s.controller_not_responding:
+        return _no("controller not responding: no new status from the motion process")
+    return None
+
+
+def _common(s: Status) -> Verdict | None:
+    bad = _unreachable(s)
+    if bad is not None:
+        return bad
     if s.estop_latched:
         return _no("emergency stop is latched: reset first")
     if s.group_state is GroupState.ERROR_STOP:
@@ -54,8 +64,9 @@ def can_power(s: Status, on: bool) -> Verdict:
     """Power on only when something is off; power off only when something is on
     and nothing is moving or braking (switching off while braking is a stop
     without a ramp)."""
-    if s.controller_lost:
-        return _no("controller lost: the motion process is not running")
+    bad = _unreachable(s)
+    if bad is not None:
+        return bad
     if on:
         if s.estop_latched:
             return _no("emergency stop is latched: reset first")
@@ -75,8 +86,9 @@ def can_power(s: Status, on: bool) -> Verdict:
 
 
 def can_reset(s: Status) -> Verdict:
-    if s.controller_lost:
-        return _no("controller lost: the motion process is not running")
+    bad = _unreachable(s)
+    if bad is not None:
+        return bad
     if (s.group_state is GroupState.ERROR_STOP or s.estop_latched
             or any(s.drive_errors)):
         return OK
@@ -84,8 +96,9 @@ def can_reset(s: Status) -> Verdict:
 
 
 def can_set_mode(s: Status, mode: OperatingMode) -> Verdict:
-    if s.controller_lost:
-        return _no("controller lost: the motion process is not running")
+    bad = _unreachable(s)
+    if bad is not None:
+        return bad
     if s.mode is mode:
         return _no(f"already in {mode.value}")
     if s.moving or s.queued:
@@ -153,8 +166,9 @@ def can_home(s: Status) -> Verdict:
 
 
 def can_stop(s: Status) -> Verdict:
-    if s.controller_lost:
-        return _no("controller lost: the motion process is not running")
+    bad = _unreachable(s)
+    if bad is not None:
+        return bad
     if not s.powered:
         return _no("the drives are not powered")
     if s.group_state is GroupState.ERROR_STOP:
@@ -163,8 +177,9 @@ def can_stop(s: Status) -> Verdict:
 
 
 def can_pause(s: Status) -> Verdict:
-    if s.controller_lost:
-        return _no("controller lost: the motion process is not running")
+    bad = _unreachable(s)
+    if bad is not None:
+        return bad
     if s.paused:
         return _no("already paused")
     if s.group_state not in (GroupState.MOVING, GroupState.HOMING):
@@ -192,8 +207,9 @@ def _busy(s: Status) -> bool:
 
 
 def can_select_tool(s: Status, name: str) -> Verdict:
-    if s.controller_lost:
-        return _no("controller lost: the motion process is not running")
+    bad = _unreachable(s)
+    if bad is not None:
+        return bad
     if name not in s.tools:
         return _no(f"no tool {name!r} (known: {', '.join(s.tools)})")
     if _busy(s):
@@ -203,8 +219,9 @@ def can_select_tool(s: Status, name: str) -> Verdict:
 
 def can_select_frame(s: Status, name: str) -> Verdict:
     """The frame Cartesian jog uses; a running jog keeps its frame."""
-    if s.controller_lost:
-        return _no("controller lost: the motion process is not running")
+    bad = _unreachable(s)
+    if bad is not None:
+        return bad
     if name not in s.frames:
         return _no(f"no frame {name!r} (known: {', '.join(s.frames)})")
     if s.active_command.startswith("Jog"):
@@ -214,32 +231,36 @@ def can_select_frame(s: Status, name: str) -> Verdict:
 
 def can_define_frame(s: Status, name: str, kind: str) -> Verdict:
     """Replacing the active tool changes what the TCP means: only at standstill."""
-    if s.controller_lost:
-        return _no("controller lost: the motion process is not running")
+    bad = _unreachable(s)
+    if bad is not None:
+        return bad
     if kind == "tool" and name == s.tool and _busy(s):
         return _no("the active tool cannot change while moving")
     return OK
 
 
 def can_release_stop(s: Status) -> Verdict:
-    if s.controller_lost:
-        return _no("controller lost: the motion process is not running")
+    bad = _unreachable(s)
+    if bad is not None:
+        return bad
     if not s.stop_held:
         return _no("no stop is held")
     return OK
 
 
 def can_start_recording(s: Status) -> Verdict:
-    if s.controller_lost:
-        return _no("controller lost: the motion process is not running")
+    bad = _unreachable(s)
+    if bad is not None:
+        return bad
     if s.recording:
         return _no(f"already recording to {s.recording}")
     return OK
 
 
 def can_stop_recording(s: Status) -> Verdict:
-    if s.controller_lost:
-        return _no("controller lost: the motion process is not running")
+    bad = _unreachable(s)
+    if bad is not None:
+        return bad
     if not s.recording:
         return _no("not recording")
     return OK
@@ -248,8 +269,9 @@ def can_stop_recording(s: Status) -> Verdict:
 def can_set_compensation(s: Status, enabled: bool) -> Verdict:
     """The coupling compensation maps joints to counts: changing it under enabled
     drives would make the setpoints jump."""
-    if s.controller_lost:
-        return _no("controller lost: the motion process is not running")
+    bad = _unreachable(s)
+    if bad is not None:
+        return bad
     if any(d == _DRIVE_ENABLED for d in s.drive_states):
         return _no("switch the power off before changing the coupling compensation "
                    "(the setpoints would jump)")

@@ -78,6 +78,9 @@ class EventCode(StrEnum):
     LEASE = "lease"
     CLIENT_LOST = "client_lost"
     CLIENT_BACK = "client_back"
+    NOT_RESPONDING = "not_responding"      # client side: no new status for a while
+    RESPONDING = "responding"
+    CONTROLLER_LOST = "controller_lost"    # client side: the motion process is gone
     MOTION = "motion"
     BAD_COMMAND = "bad_command"
     INTERNAL_ERROR = "internal_error"      # an exception in the cycle, with its traceback
@@ -157,6 +160,7 @@ class Status:
     recording: str = ""
     cycle: CycleInfo = field(default_factory=CycleInfo)
     controller_lost: bool = False
+    controller_not_responding: bool = False
 
     @property
     def moving(self) -> bool:

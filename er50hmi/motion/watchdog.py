@@ -21,8 +21,10 @@ FIRST_HEARTBEAT_S = 5.0
 
 
 class Watchdogs:
-    def __init__(self, watch_client: bool) -> None:
+    def __init__(self, watch_client: bool, heartbeat_timeout_s: float = HEARTBEAT_TIMEOUT_S
+                 ) -> None:
         self.watch_client = watch_client
+        self.heartbeat_timeout_s = heartbeat_timeout_s
         self.lease_until_s = -1.0
         self.heartbeat_until = time.monotonic() + FIRST_HEARTBEAT_S
         self.client_lost = False
@@ -41,7 +43,7 @@ class Watchdogs:
     # ---- client heartbeat and parent (real time) --------------------------------------
     def heartbeat(self) -> bool:
         """A heartbeat arrived; True when it ends a lost client."""
-        self.heartbeat_until = time.monotonic() + HEARTBEAT_TIMEOUT_S
+        self.heartbeat_until = time.monotonic() + self.heartbeat_timeout_s
         back = self.client_lost
         self.client_lost = False
         return back

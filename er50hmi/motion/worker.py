@@ -77,7 +77,7 @@ from er50hmi.motion.status import (
 )
 from er50hmi.motion.status_builder import build_status
 from er50hmi.motion.stopword import StopWatch, StopWord
-from er50hmi.motion.watchdog import Watchdogs
+from er50hmi.motion.watchdog import HEARTBEAT_TIMEOUT_S, Watchdogs
 
 Joints = tuple[float, ...]
 
@@ -119,6 +119,7 @@ class WorkerConfig:
     # Publish the status every N cycles (the GUI polls at 30 Hz).
     publish_every: int = 2
     heartbeat: bool = False       # process transport: watch the client's heartbeat
+    heartbeat_timeout_s: float = HEARTBEAT_TIMEOUT_S
     realtime: tuple[bool, str] = (False, "not requested")
     # Busy-wait this long before each deadline (see rt.Ticker); 0 = sleep all the way.
     spin_s: float = 0.0
@@ -146,7 +147,7 @@ class MotionWorker(CommandHandlers, threading.Thread):
         self.crashed = ""
         self.drives = DriveSet(robot, bus)
         self.safety = SafetyMonitor(robot, self.dt)
-        self.watch = Watchdogs(config.heartbeat)
+        self.watch = Watchdogs(config.heartbeat, config.heartbeat_timeout_s)
         self.frames = FrameSet(robot)
         self.plans = PlanScheduler(robot, self.dt, self._emit)
         self.recorder = Recorder(lambda q: robot.poses_batch(q, self.frames.tool),
@@ -605,14 +606,26 @@ class MotionWorker(CommandHandlers, threading.Thread):
             self._event(Severity.WARNING, EventCode.LEASE,
                         "hold-to-run released: motion paused on its path (resume to continue)")
         if self.watch.client_newly_lost():
+            # The client stopped watching: MANUAL as a lease lapse, AUTOMATIC a pause
+            # on the path (category 2) that only an explicit Resume ends.
+            self.watch.drop_lease()
+            if m is not None and m.continuous:
+                m.release()
+            elif m is not None or self.plans.queue:
+                if m is not None:
+                    m.halt()
+                self.paused = True
             self._event(Severity.ERROR, EventCode.CLIENT_LOST,
-                        "client heartbeat lost: all motion stopped")
-            self._abort_all("client lost", keep_active=True)
-        if self.watch.client_gone() and self.motion is None and self.brake is None:
-            # The client process is gone for good: stop, disable, leave.
-            self.drives.wish = Wish.DISABLED
-            if not self.drives.any_enabled:
-                self.running = False
+                        "client heartbeat lost: motion stopped on its path "
+                        "(Resume to continue)")
+        if self.watch.client_gone():
+            # The client process is gone for good: stop on the path, disable, leave.
+            if self.plans.busy or (self.motion is not None and not self.motion.abort_reason):
+                self._abort_all("the client process is gone", keep_active=True)
+            elif self.motion is None and self.brake is None:
+                self.drives.wish = Wish.DISABLED
+                if not self.drives.any_enabled:
+                    self.running = False
 
     def _monitor(self, q_prev: Joints, q: Joints) -> Joints:
         """Last line of defence: ranges, joint speeds, the MANUAL speed cap."""

@@ -41,10 +41,10 @@ def _jog(cell: Cell, axis: c.CartesianAxis, direction: int, seconds: float,
     with held(cell), Recording(cell, path) as rec:
         jog = cell.send(c.JogCartesian(axis=axis, direction=direction))
         expect(cell.wait_accepted(jog), ReplyKind.ACCEPTED)
-        time.sleep(seconds)
+        cell.keep_alive(seconds)
         done(cell, c.JogStop())
         reply = cell.wait(jog, 5.0)
-        time.sleep(0.15)  # let the plant settle
+        cell.keep_alive(0.15)  # let the plant settle
     return rec.rows, reply
 
 

@@ -41,12 +41,12 @@ def test_jog_j1_then_release_decelerates_at_once_and_stops_in_time(rec_path: Pat
         with held(cell), Recording(cell, rec_path) as rec:
             jog = cell.send(c.JogJoint(axis=1, direction=1))
             expect(cell.wait_accepted(jog), ReplyKind.ACCEPTED)
-            time.sleep(0.5)
+            cell.keep_alive(0.5)
             t_before = cell.status().t_s
             done(cell, c.JogStop())
             t_reply = cell.status().t_s  # the release cycle is at or before this one
             expect(cell.wait(jog, 5.0), ReplyKind.DONE)
-            time.sleep(0.25)
+            cell.keep_alive(0.25)
         st = cell.status()
     rows = rec.rows
     v = speeds(rows, CMD_Q)[:, 0]
@@ -75,19 +75,23 @@ def test_jog_j1_then_release_decelerates_at_once_and_stops_in_time(rec_path: Pat
 
 
 def test_lease_not_renewed_stops_the_jog_by_itself(rec_path: Path) -> None:
+    """Only the holding thread's own calls renew the lease: when it stops calling,
+    the jog stops within the lease timeout plus its stopping time."""
     with rt_cell(Q_GENERAL) as cell:
         power_on(cell)
         done(cell, c.SetSpeedMode(c.SpeedMode.MIDDLE))
         with Recording(cell, rec_path) as rec:
             cell.hold_to_run(True)
-            time.sleep(0.02)
+            cell.keep_alive(0.02)
             jog = cell.send(c.JogJoint(axis=2, direction=-1))
             expect(cell.wait_accepted(jog), ReplyKind.ACCEPTED)
-            time.sleep(0.3)
+            cell.keep_alive(0.3)
             t_release = cell.status().t_s
-            cell.hold_to_run(False)  # the operator lets go of the enabling switch
+            # The holding thread stops renewing (a frozen GUI): the lease runs out.
+            time.sleep(0.1 + 0.05 + jog_stopping_time_s(2, c.SpeedMode.MIDDLE) + MARGIN_S)
+            cell.hold_to_run(False)
             reply = cell.wait(jog, 5.0)
-            time.sleep(0.05)
+            cell.keep_alive(0.05)
         events = cell.events()
         st = cell.status()
     expect(reply, ReplyKind.DONE)
@@ -113,7 +117,7 @@ def test_joint_jog_stops_at_the_range_limit_and_never_beyond(rec_path: Path) -> 
         with held(cell), Recording(cell, rec_path) as rec:
             jog = cell.send(c.JogJoint(axis=5, direction=1))
             reply = cell.wait(jog, 5.0)
-            time.sleep(0.15)
+            cell.keep_alive(0.15)
             st = cell.status()
             # Jogging further toward the limit is refused, naming it.
             again = cell.call(c.JogJoint(axis=5, direction=1), 5.0)

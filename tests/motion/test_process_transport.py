@@ -54,10 +54,10 @@ def test_jog_movel_and_estop_through_the_motion_process(tmp_path: Path) -> None:
         with held(cell), Recording(cell, tmp_path / "jog.csv") as jog_rec:
             jog = cell.send(c.JogJoint(axis=1, direction=1))
             expect(cell.wait_accepted(jog), ReplyKind.ACCEPTED)
-            time.sleep(0.3)
+            cell.keep_alive(0.3)
             done(cell, c.JogStop())
             expect(cell.wait(jog), ReplyKind.DONE)
-            time.sleep(0.1)
+            cell.keep_alive(0.1)
         v = speeds(jog_rec.rows, CMD_Q)[:, 0]
         assert abs(v.max() - MODEL.max_speed_deg_s[0] * 0.02) < CSV_TOL
         assert np.all(np.abs(v[-20:]) <= CSV_TOL)  # at standstill again
@@ -115,7 +115,7 @@ CLIENT = textwrap.dedent("""
         with open(pid_file + ".tmp", "w") as f:
             f.write(str(cell._proc.pid))
         os.replace(pid_file + ".tmp", pid_file)
-        time.sleep(600)
+        cell.keep_alive(600)
 
     if __name__ == "__main__":
         main()

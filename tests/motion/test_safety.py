@@ -106,7 +106,7 @@ def test_manual_joint_jog_high_outstretched_never_exceeds_250_mm_s(rec_path: Pat
         with held(cell), Recording(cell, rec_path) as rec:
             jog = cell.send(c.JogJoint(axis=1, direction=1))
             expect(cell.wait_accepted(jog), ReplyKind.ACCEPTED)
-            time.sleep(0.5)
+            cell.keep_alive(0.5)
             done(cell, c.JogStop())
             expect(cell.wait(jog), ReplyKind.DONE)
         st = cell.status()
@@ -131,7 +131,7 @@ def test_manual_cap_holds_at_the_tcp_and_the_flange_with_a_long_tool(
         with held(cell), Recording(cell, rec_path) as rec:
             jog = dataclasses.replace(jog, id=c.next_id())
             expect(cell.wait_accepted(cell.send(jog)), ReplyKind.ACCEPTED)
-            time.sleep(0.8)  # the rotation ramp takes about 0.6 s to full speed
+            cell.keep_alive(0.8)  # the rotation ramp takes about 0.6 s to full speed
             done(cell, c.JogStop())
             expect(cell.wait(jog.id), ReplyKind.DONE)
         st = cell.status()
@@ -173,7 +173,7 @@ def test_manual_move_pauses_on_its_path_when_the_switch_is_released() -> None:
         power_on(cell)
         target = pose_moved(cell.status().tcp_pose, -200.0)
         cell.hold_to_run(True)
-        time.sleep(0.02)
+        cell.keep_alive(0.02)
         move = cell.send(c.MoveL(pose=target, speed_mm_s=200.0))
         wait_status(cell, lambda s: s.progress > 0.2, what="20 % of the line")
         cell.hold_to_run(False)

@@ -556,26 +556,35 @@ class Soak:
                     self.violation("reset", f"the robot moved {moved:.4f} deg in one cycle around "
                                    f"the reset at {rm.t_from_s:.3f} s")
 
+    def _samples(self, seconds: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The last ``seconds`` of cycles: worker time, commanded and actual joints."""
+        n = int(seconds / self.dt) + 2
+        if hasattr(self.cell, "samples_since"):
+            rec, _, _ = self.cell.samples_since(max(0, self.cell.samples_head() - n))
+            return (np.asarray(rec["t_s"], dtype=float),
+                    np.asarray(rec["cmd_q_deg"], dtype=float),
+                    np.asarray(rec["act_q_deg"], dtype=float))
+        # Before the Cell had a sample ring: the recorder's ring (every cycle while
+        # recording, which the soak always is).
+        rows = np.asarray(self.cell.worker.recorder.ring, dtype=float)
+        rows = rows.reshape(-1, len(COLUMNS))[-n:]
+        return rows[:, 0], rows[:, 1:7], rows[:, 7:13]
+
     def _check_ramp(self, mark: StopMark) -> None:
         """From the ErrorStop cycle to the end of the settling after standstill, no
         joint's commanded speed grows, except where a setpoint takes the actual
         position of an axis that did not move (its drive is off).
 
-        Judged on the worker's ring at full precision (the CSV's 6 decimals are
-        too coarse for a creep of a few thousandths of a degree).
+        Judged on the Cell's per-cycle sample ring at full precision (the CSV's 6
+        decimals are too coarse for a creep of a few thousandths of a degree).
         """
-        ring = getattr(self.cell.worker, "recorder", None)
-        if ring is None:
-            raise SoakError("the worker has no recorder ring: bench/soak.py needs updating")
-        rows = np.asarray(ring.ring, dtype=float).reshape(-1, len(COLUMNS))
-        t = rows[:, 0]
+        t, cmd, act = self._samples(self.t - mark.t_stop_s + 4 * self.dt)
         keep = (t >= mark.t_stop_s - 1.5 * self.dt) & (t <= mark.t_still_s + SETTLE_S + 1e-7)
-        rows, t = rows[keep], t[keep]
-        if len(rows) < 3 or t[0] > mark.t_stop_s - 0.5 * self.dt:
-            self.violation("ramp", f"{mark.kind}: the ring no longer holds the stop at "
-                           f"{mark.t_stop_s:.4f} s")
+        t, cmd, act = t[keep], cmd[keep], act[keep]
+        if len(t) < 3 or t[0] > mark.t_stop_s - 0.5 * self.dt:
+            self.violation("ramp", f"{mark.kind}: the sample ring no longer holds the stop "
+                           f"at {mark.t_stop_s:.4f} s")
             return
-        cmd, act = rows[:, 1:7], rows[:, 7:13]
         dq = np.diff(cmd, axis=0)
         speed = np.abs(dq) / np.diff(t)[:, None]
         gap = np.abs(cmd - act)
@@ -585,8 +594,12 @@ class Soak:
         grow = (np.diff(speed, axis=0) > tol) & ~to_actual[1:]
         if grow.any():
             self.tally.stop_ramp_violations += 1
-            r, j = np.argwhere(grow)[0]
-            back = float(np.abs(dq[r + 1:, j]).sum())
+            # The joint that moves furthest after its speed first grows.
+            firsts = {int(j): int(np.flatnonzero(grow[:, j])[0])
+                      for j in np.flatnonzero(grow.any(axis=0))}
+            moved = {j: float(np.abs(dq[r + 1:, j]).sum()) for j, r in firsts.items()}
+            j = max(moved, key=moved.__getitem__)
+            r, back = firsts[j], moved[j]
             self.tally.max_stop_creep_deg = max(self.tally.max_stop_creep_deg, back)
             self.violation("ramp", f"{mark.kind}: J{j + 1}'s commanded speed grows from "
                            f"{speed[r, j]:.4f} to {speed[r + 1, j]:.4f} deg/s at "
@@ -990,7 +1003,8 @@ def load_programs(robot: Robot, folder: Path = PROGRAMS_DIR) -> dict[str, Progra
 
 
 class MemoryWatch:
-    """RSS, tracemalloc and collector figures from ``growth_from_s`` to the end.
+    """RSS, tracemalloc and collector figures from ``growth_from_s`` to the end,
+    and at the end the cyclic garbage the worker's collector policy left behind.
 
     tracemalloc slows every allocation about tenfold, so it traces only from
     ``warmup_s`` before the first snapshot: long enough for the recorder's
@@ -999,49 +1013,60 @@ class MemoryWatch:
     tracemalloc's own memory.
     """
 
-    def __init__(self, growth_from_s: float, warmup_s: float) -> None:
+    def __init__(self, growth_from_s: float, warmup_s: float, trace: bool = True) -> None:
         self.growth_from_s = growth_from_s
-        self.warmup_s = warmup_s
+        self.warmup_s = warmup_s if trace else 0.0
+        self.trace = trace
         self.trace_start_s: float | None = None
         self.started_tracing = False
         self.base: tracemalloc.Snapshot | None = None
         self.base_s = 0.0
         self.rss_base = 0
         self.objects_base = 0
+        self.rss_samples: list[tuple[float, int]] = []  # one per activity: bounded
 
     @staticmethod
     def rss_net_kib() -> int:
         return _rss_kib() - tracemalloc.get_tracemalloc_memory() // 1024
 
     def __call__(self, elapsed_s: float) -> None:
+        if self.base is not None:
+            self.rss_samples.append((elapsed_s, self.rss_net_kib()))
         if self.trace_start_s is None and elapsed_s >= self.growth_from_s - self.warmup_s:
             self.trace_start_s = elapsed_s
-            if not tracemalloc.is_tracing():
+            if self.trace and not tracemalloc.is_tracing():
                 tracemalloc.start()
                 self.started_tracing = True
         if (self.base is None and self.trace_start_s is not None
                 and elapsed_s >= self.growth_from_s
                 and elapsed_s - self.trace_start_s >= self.warmup_s):
-            self.base = tracemalloc.take_snapshot()
+            self.base = (tracemalloc.take_snapshot() if tracemalloc.is_tracing()
+                         else tracemalloc.Snapshot([], 1))
             self.base_s = elapsed_s
             self.rss_base = self.rss_net_kib()
-            self.objects_base = len(gc.get_objects())
+            self.objects_base = _tracked_objects()
 
     def finish(self, elapsed_s: float) -> dict[str, Any]:
         out: dict[str, Any] = {"growth_window_s": 0.0, "rss_growth_kib": 0,
                                "tracemalloc_total_growth_kib": 0.0,
                                "tracemalloc_top_growth_kib": 0.0,
-                               "tracemalloc_top_growth_at": "", "gc_objects_growth": 0}
+                               "tracemalloc_top_growth_at": "", "gc_objects_growth": 0,
+                               "rss_growth_second_half_kib": 0}
         if self.base is not None:
-            end = tracemalloc.take_snapshot()
+            end = (tracemalloc.take_snapshot() if tracemalloc.is_tracing()
+                   else tracemalloc.Snapshot([], 1))
             stats = end.compare_to(self.base, "lineno")
             top = max(stats, key=lambda s: s.size_diff) if stats else None
             out.update({
                 "growth_window_s": round(elapsed_s - self.base_s, 1),
                 "rss_growth_kib": self.rss_net_kib() - self.rss_base,
-                "gc_objects_growth": len(gc.get_objects()) - self.objects_base,
+                "gc_objects_growth": _tracked_objects() - self.objects_base,
                 "tracemalloc_total_growth_kib": round(sum(s.size_diff for s in stats) / 1024, 1),
             })
+            rss_now = self.rss_net_kib()
+            mid = (self.base_s + elapsed_s) / 2
+            half = next((rss for t, rss in self.rss_samples if t >= mid), rss_now)
+            out["rss_growth_second_half_kib"] = rss_now - half
             if top is not None:
                 frame = top.traceback[0]
                 out["tracemalloc_top_growth_kib"] = round(top.size_diff / 1024, 1)
@@ -1049,15 +1074,28 @@ class MemoryWatch:
         out["rss_end_kib"] = self.rss_net_kib()
         if self.started_tracing:
             tracemalloc.stop()
+        # The worker collects generation 0 only: cyclic garbage that survived one
+        # collection stays in generation 1 for good. Count it (the run is over,
+        # collecting now changes nothing the soak judged).
+        gc.collect(0)
+        out["gc_gen1_garbage_objects"] = gc.collect(1)
         return out
 
 
+def _tracked_objects() -> int:
+    """Objects the collector tracks, after the young collection the worker does
+    every cycle anyway (the driver allocated while the worker waited)."""
+    gc.collect(0)
+    return len(gc.get_objects())
+
+
 def soak(robot_seconds: float, seed: int, period_s: float = 0.002,
-         growth_from_s: float | None = None) -> dict[str, Any]:
+         growth_from_s: float | None = None, trace: bool = True) -> dict[str, Any]:
     """Run the soak for ``robot_seconds`` of worker time; returns the flat result.
 
     Memory growth is measured from ``growth_from_s`` of robot time (default: the
-    end of the first quarter) to the end of the run.
+    end of the first quarter) to the end of the run; ``trace=False`` leaves
+    tracemalloc off (RSS and the collector's figures only, about 10x faster).
     """
     robot = load_robot()
     programs = load_programs(robot)
@@ -1065,7 +1103,8 @@ def soak(robot_seconds: float, seed: int, period_s: float = 0.002,
     workdir = Path(tempfile.mkdtemp(prefix="er50-soak-"))
     result: dict[str, Any] = {"seed": seed, "period_ms": period_s * 1e3}
     warmup = RING_ROWS * period_s + 5.0
-    watch = MemoryWatch(robot_seconds / 4 if growth_from_s is None else growth_from_s, warmup)
+    watch = MemoryWatch(robot_seconds / 4 if growth_from_s is None else growth_from_s, warmup,
+                        trace)
     fatal = ""
     try:
         cell = Cell(transport="thread", sim_time=True, period_s=period_s,
@@ -1187,6 +1226,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--seed", type=int, default=1, help="the schedule's seed (default 1)")
     parser.add_argument("--period-ms", type=float, default=2.0,
                         help="the worker's cycle period, 1..8 ms (default 2)")
+    parser.add_argument("--no-tracemalloc", action="store_true",
+                        help="RSS and collector figures only (about 10x faster)")
     parser.add_argument("--no-fail", action="store_true",
                         help="exit 0 even when a target is missed")
     args = parser.parse_args(argv)
@@ -1198,7 +1239,8 @@ def main(argv: list[str] | None = None) -> None:
     from _targets import finish
 
     try:
-        result = soak(args.robot_minutes * 60.0, args.seed, args.period_ms / 1e3)
+        result = soak(args.robot_minutes * 60.0, args.seed, args.period_ms / 1e3,
+                      trace=not args.no_tracemalloc)
     except SoakError as exc:
         print(f"soak: {exc}", file=sys.stderr)
         sys.exit(1)

@@ -6,8 +6,8 @@ simulated cell, on simulated time.
 The run is ``bench/soak.py``'s driver (the same one the documented long-soak
 command runs for an hour); it runs once for this module and each test judges
 one property of it. Every failure message names the seed, the activity and the
-worker time of each offending moment, so ``bench/soak.py --seed N`` with the
-same period replays the run.
+worker time of each offending moment; the run replays exactly with
+``.venv/bin/python bench/soak.py --robot-minutes 5 --seed 1 --period-ms 8``.
 
 The soak runs the worker at an 8 ms cycle (the worker's fast path, 4x fewer
 cycles than the default 2 ms) so that 5 minutes of robot time cost about
@@ -35,8 +35,9 @@ import soak as bench_soak
 ROBOT_S = 300.0
 SEED = 1
 PERIOD_S = 0.008
-# Memory is judged from here to the end: tracemalloc (about 10x slower) traces
-# only from 45 s before it, so the window is long and the run still fast.
+# Memory is judged from here to the end (100 s): tracemalloc slows the run
+# about tenfold where it traces (from 45 s before this), so not from the first
+# quarter as the hour-long command does.
 GROWTH_FROM_S = 200.0
 FAULT_KINDS = bench_soak.FAULT_KINDS
 
@@ -50,7 +51,8 @@ def run() -> dict[str, Any]:
 
 def _why(run: dict[str, Any], *categories: str) -> str:
     """The run's figures and the noted failures of ``categories``, for a message."""
-    notes = [v for v in run["violations"] if any(v.startswith(f"[{c}]") for c in categories)]
+    notes = [v for v in run["violations"]
+             if any(v.startswith(f"[{cat}]") for cat in categories)]
     head = (f"seed {run['seed']}, period {run['period_ms']:g} ms, "
             f"{run['robot_s']:.0f} s of robot time")
     if run["fatal"]:
@@ -122,7 +124,7 @@ def test_an_error_stop_from_a_drive_fault_holds_the_healthy_axes_still(
         tmp_path: Path) -> None:
     """At the default 2 ms, a drive fault on A1 at 30 % of a 50 % MoveJ: from the
     ErrorStop cycle to 0.3 s after standstill no joint's commanded speed grows by
-    more than one encoder count per cycle (judged on the worker's ring)."""
+    more than one encoder count per cycle (judged on the Cell's sample ring)."""
     with Cell(transport="thread", sim_time=True, mode=AUTOMATIC,
               initial_joints_deg=Q_GENERAL) as cell:
         driver = bench_soak.Soak(cell, SEED, ROBOT, {}, tmp_path)

@@ -45,17 +45,25 @@ What is judged
   is at most its max speed x period x ``STEP_TOLERANCE``, except a setpoint that
   takes the actual position of an axis that did not make the step itself (a
   drive that is off holds its actual position, e.g. after a load dragged it:
-  counted as ``setpoint_snaps``); from each ErrorStop to standstill no joint's
-  commanded speed grows (``stop_ramp_violations``).
+  counted as ``setpoint_snaps``).
+- The error-stop ramp: from each ErrorStop cycle to 0.3 s after standstill no
+  joint's commanded speed grows by more than one encoder count per cycle,
+  judged on the Cell's per-cycle sample ring at full precision
+  (``stop_ramp_violations``; ``max_stop_creep_deg`` is the furthest a joint
+  moved after its speed grew).
 - Reset: after the stop, with the cause cleared, Reset brings the group to
   Disabled or Standby, and nothing moves: the commanded and actual joints
   before and after agree within ``RESET_STILL_DEG`` and no recorded cycle
   around the reset moves.
 - No joint leaves its range, commanded or actual, in any recorded cycle.
-- Memory: RSS (``/proc/self/statm``, net of tracemalloc's own memory), the
-  largest tracemalloc growth by line and the collector's object count, from
-  the end of the first quarter of the run (``growth_from_s``) to its end;
-  threads: ``threading.active_count()`` at the end is not above the start.
+- Memory: RSS (``/proc/self/statm``, net of tracemalloc's own memory; also
+  over the second half of that window, to tell a plateau from a slope), the
+  largest tracemalloc growth by line, the total and the collector's object
+  count, from the end of the first quarter of the run (``growth_from_s``) to
+  its end; at the end, the cyclic garbage left in generation 1
+  (``gc_gen1_garbage_objects``: the worker collects generation 0 only).
+  tracemalloc makes the run about 10x slower; ``--no-tracemalloc`` leaves it
+  off. Threads: ``threading.active_count()`` at the end is not above the start.
 - Unexpected error events (any error stop not caused by an injected fault,
   a planner bug, a worker crash) are counted in ``unexpected_errors``.
 

@@ -56,12 +56,13 @@ What is judged
   before and after agree within ``RESET_STILL_DEG`` and no recorded cycle
   around the reset moves.
 - No joint leaves its range, commanded or actual, in any recorded cycle.
-- Memory: RSS (``/proc/self/statm``, net of tracemalloc's own memory; also
-  over the second half of that window, to tell a plateau from a slope), the
-  largest tracemalloc growth by line, the total and the collector's object
-  count, from the end of the first quarter of the run (``growth_from_s``) to
-  its end; at the end, the cyclic garbage left in generation 1
-  (``gc_gen1_garbage_objects``: the worker collects generation 0 only).
+- Memory: RSS (``/proc/self/statm``, net of tracemalloc's own memory), the
+  largest tracemalloc growth by line, the traced total and the collector's
+  object count, from the end of the first quarter of the run
+  (``growth_from_s``) to its end, RSS and the traced total also over the
+  second half of that window (a plateau or a slope); at the end, the cyclic
+  garbage the worker's collections left in generation 1
+  (``gc_gen1_garbage_objects``; the worker runs with automatic collection off).
   tracemalloc makes the run about 10x slower; ``--no-tracemalloc`` leaves it
   off. Threads: ``threading.active_count()`` at the end is not above the start.
 - Unexpected error events (any error stop not caused by an injected fault,
@@ -1012,7 +1013,7 @@ def load_programs(robot: Robot, folder: Path = PROGRAMS_DIR) -> dict[str, Progra
 
 class MemoryWatch:
     """RSS, tracemalloc and collector figures from ``growth_from_s`` to the end,
-    and at the end the cyclic garbage the worker's collector policy left behind.
+    and at the end the cyclic garbage the worker's collections left behind.
 
     tracemalloc slows every allocation about tenfold, so it traces only from
     ``warmup_s`` before the first snapshot: long enough for the recorder's
@@ -1023,6 +1024,7 @@ class MemoryWatch:
 
     def __init__(self, growth_from_s: float, warmup_s: float, trace: bool = True) -> None:
         self.growth_from_s = growth_from_s
+
         self.warmup_s = warmup_s if trace else 0.0
         self.trace = trace
         self.trace_start_s: float | None = None
@@ -1031,7 +1033,10 @@ class MemoryWatch:
         self.base_s = 0.0
         self.rss_base = 0
         self.objects_base = 0
-        self.rss_samples: list[tuple[float, int]] = []  # one per activity: bounded
+        # (elapsed, RSS, traced bytes) once per activity: the second half of the
+        # window from these tells a plateau from a slope without a second snapshot.
+        self.samples: list[tuple[float, int, int]] = []
+        self.traced_base = 0
 
     @staticmethod
     def rss_net_kib() -> int:
@@ -1039,7 +1044,8 @@ class MemoryWatch:
 
     def __call__(self, elapsed_s: float) -> None:
         if self.base is not None:
-            self.rss_samples.append((elapsed_s, self.rss_net_kib()))
+            self.samples.append((elapsed_s, self.rss_net_kib(),
+                                 tracemalloc.get_traced_memory()[0]))
         if self.trace_start_s is None and elapsed_s >= self.growth_from_s - self.warmup_s:
             self.trace_start_s = elapsed_s
             if self.trace and not tracemalloc.is_tracing():
@@ -1051,7 +1057,10 @@ class MemoryWatch:
             self.base = (tracemalloc.take_snapshot() if tracemalloc.is_tracing()
                          else tracemalloc.Snapshot([], 1))
             self.base_s = elapsed_s
+            # After the snapshot: it is still there at the end, when these are
+            # taken again before the end's snapshot.
             self.rss_base = self.rss_net_kib()
+            self.traced_base = tracemalloc.get_traced_memory()[0]
             self.objects_base = _tracked_objects()
 
     def finish(self, elapsed_s: float) -> dict[str, Any]:
@@ -1059,35 +1068,46 @@ class MemoryWatch:
                                "tracemalloc_total_growth_kib": 0.0,
                                "tracemalloc_top_growth_kib": 0.0,
                                "tracemalloc_top_growth_at": "", "gc_objects_growth": 0,
-                               "rss_growth_second_half_kib": 0}
+                               "rss_growth_second_half_kib": 0,
+                               "tracemalloc_total_growth_second_half_kib": 0.0}
         if self.base is not None:
-            end = (tracemalloc.take_snapshot() if tracemalloc.is_tracing()
-                   else tracemalloc.Snapshot([], 1))
-            stats = end.compare_to(self.base, "lineno")
-            top = max(stats, key=lambda s: s.size_diff) if stats else None
+            rss_now = self.rss_net_kib()
+            traced_now = tracemalloc.get_traced_memory()[0]
+            objects_now = _tracked_objects()
+            mid = (self.base_s + elapsed_s) / 2
+            _, rss_mid, traced_mid = next((x for x in self.samples if x[0] >= mid),
+                                          (elapsed_s, rss_now, traced_now))
             out.update({
                 "growth_window_s": round(elapsed_s - self.base_s, 1),
-                "rss_growth_kib": self.rss_net_kib() - self.rss_base,
-                "gc_objects_growth": _tracked_objects() - self.objects_base,
-                "tracemalloc_total_growth_kib": round(sum(s.size_diff for s in stats) / 1024, 1),
+                "rss_growth_kib": rss_now - self.rss_base,
+                "rss_growth_second_half_kib": rss_now - rss_mid,
+                "gc_objects_growth": objects_now - self.objects_base,
+                "tracemalloc_total_growth_kib": round((traced_now - self.traced_base) / 1024, 1),
+                "tracemalloc_total_growth_second_half_kib": round(
+                    (traced_now - traced_mid) / 1024, 1),
             })
-            rss_now = self.rss_net_kib()
-            mid = (self.base_s + elapsed_s) / 2
-            half = next((rss for t, rss in self.rss_samples if t >= mid), rss_now)
-            out["rss_growth_second_half_kib"] = rss_now - half
-            if top is not None:
-                frame = top.traceback[0]
-                out["tracemalloc_top_growth_kib"] = round(top.size_diff / 1024, 1)
-                out["tracemalloc_top_growth_at"] = f"{Path(frame.filename).name}:{frame.lineno}"
+            if tracemalloc.is_tracing():
+                stats = tracemalloc.take_snapshot().compare_to(self.base, "lineno")
+                top = max(stats, key=lambda s: s.size_diff) if stats else None
+                if top is not None:
+                    name, lineno = _line(top)
+                    out["tracemalloc_top_growth_kib"] = round(top.size_diff / 1024, 1)
+                    out["tracemalloc_top_growth_at"] = f"{Path(name).name}:{lineno}"
         out["rss_end_kib"] = self.rss_net_kib()
         if self.started_tracing:
             tracemalloc.stop()
-        # The worker collects generation 0 only: cyclic garbage that survived one
-        # collection stays in generation 1 for good. Count it (the run is over,
-        # collecting now changes nothing the soak judged).
+        # With automatic collection off, cyclic garbage that survived a young
+        # collection waits in generation 1 for the worker's own collections.
+        # Count what is left (the run is over: collecting now changes nothing
+        # the soak judged).
         gc.collect(0)
         out["gc_gen1_garbage_objects"] = gc.collect(1)
         return out
+
+
+def _line(stat: tracemalloc.StatisticDiff) -> tuple[str, int]:
+    frame = stat.traceback[0]
+    return frame.filename, frame.lineno
 
 
 def _tracked_objects() -> int:

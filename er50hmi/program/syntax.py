@@ -22,6 +22,7 @@ without ``;`` is as fast as the same statements on their own lines.
 
 from __future__ import annotations
 
+import bisect
 import dataclasses
 import difflib
 from collections.abc import Iterable, Iterator
@@ -334,39 +335,40 @@ def suggest(word: str, choices: Iterable[str]) -> str | None:
 class NameIndex:
     """Did-you-mean over many names (labels, points) in bounded time.
 
-    Names are bucketed by length; a word is compared only with names whose
-    length allows a similarity ratio of at least :data:`SUGGEST_CUTOFF`
-    (ratio = 2·matches / (len(a) + len(b)) <= 2·min / sum), nearest length
-    first, at most :data:`SUGGEST_MAX_CANDIDATES` of them. Answers are cached.
+    Up to :data:`SUGGEST_MAX_CANDIDATES` names, every one is compared (the
+    same answer as :func:`suggest`). Beyond, a word is compared with its
+    neighbours in two sorted orders: by the names themselves (sharing the
+    longest prefix) and by the names reversed (sharing the longest suffix),
+    so a typo anywhere but at both ends still finds its name among 10,000.
+    Each look-up costs O(log n) plus a fixed number of comparisons; answers
+    are cached.
     """
 
     def __init__(self, names: Iterable[str]) -> None:
-        self._by_len: dict[int, list[str]] = {}
-        for name in dict.fromkeys(names):
-            self._by_len.setdefault(len(name), []).append(name)
+        unique = list(dict.fromkeys(names))
+        self._all = unique if len(unique) <= SUGGEST_MAX_CANDIDATES else None
+        self._prefix = sorted((n.lower(), n) for n in unique)
+        self._suffix = sorted((n.lower()[::-1], n) for n in unique)
+        self._prefix_keys = [k for k, _ in self._prefix]
+        self._suffix_keys = [k for k, _ in self._suffix]
         self._cache: dict[str, str | None] = {}
 
-    def _lengths(self, n: int) -> Iterable[int]:
-        lo = max(1, int(n * SUGGEST_CUTOFF / (2.0 - SUGGEST_CUTOFF)))
-        hi = int(n * (2.0 - SUGGEST_CUTOFF) / SUGGEST_CUTOFF) + 1
-        for d in range(max(n - lo, hi - n) + 1):
-            for length in ((n,) if d == 0 else (n - d, n + d)):
-                if lo <= length <= hi:
-                    yield length
+    def _candidates(self, word: str) -> list[str]:
+        if self._all is not None:
+            return self._all
+        side = SUGGEST_MAX_CANDIDATES // 4
+        out: list[str] = []
+        for keys, table, key in ((self._prefix_keys, self._prefix, word.lower()),
+                                 (self._suffix_keys, self._suffix, word.lower()[::-1])):
+            i = bisect.bisect_left(keys, key)
+            out.extend(name for _, name in table[max(0, i - side):i + side])
+        return out
 
     def suggest(self, word: str) -> str | None:
-        if word in self._cache:
-            return self._cache[word]
-        picked: list[str] = []
-        for length in self._lengths(len(word)):
-            bucket = self._by_len.get(length)
-            if bucket:
-                picked.extend(bucket[:SUGGEST_MAX_CANDIDATES - len(picked)])
-                if len(picked) >= SUGGEST_MAX_CANDIDATES:
-                    break
-        found = suggest(word, picked) if picked else None
-        self._cache[word] = found
-        return found
+        if word not in self._cache:
+            picked = self._candidates(word)
+            self._cache[word] = suggest(word, picked) if picked else None
+        return self._cache[word]
 
 
 def unknown_statement_message(word: str) -> str:

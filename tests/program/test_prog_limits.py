@@ -149,3 +149,15 @@ def test_every_position_is_real_with_lone_cr_and_crlf(robot: Robot) -> None:
         got = [(d.line, d.col) for d in result.diagnostics]
         assert got == [(2, 1), (3, 6), (4, 7)], (repr(eol), result.render())
         assert result.diagnostics[0].render().splitlines()[1] == "Wat 2;"
+
+
+def test_did_you_mean_still_finds_a_name_among_thousands(robot: Robot) -> None:
+    from er50hmi.program.syntax import NameIndex
+
+    source = "".join(f"lbl{i}: Wait 1;\n" for i in range(4000)) + "Jump lbx3999;\n"
+    result = compile_program(source, robot=robot)
+    assert [d.message for d in result.errors] == ["undefined label 'lbx3999'; did you mean "
+                                                  "lbl3999?"]
+    index = NameIndex(f"Station{i}Approach" for i in range(10_000))
+    assert index.suggest("Statoin5123Approach") == "Station5123Approach"
+    assert index.suggest("zzz") is None

@@ -45,17 +45,26 @@ What is judged
   is at most its max speed x period x ``STEP_TOLERANCE``, except a setpoint that
   takes the actual position of an axis that did not make the step itself (a
   drive that is off holds its actual position, e.g. after a load dragged it:
-  counted as ``setpoint_snaps``); from each ErrorStop to standstill no joint's
-  commanded speed grows (``stop_ramp_violations``).
+  counted as ``setpoint_snaps``).
+- The error-stop ramp: from each ErrorStop cycle to 0.3 s after standstill no
+  joint's commanded speed grows by more than one encoder count per cycle,
+  judged on the Cell's per-cycle sample ring at full precision
+  (``stop_ramp_violations``; ``max_stop_creep_deg`` is the furthest a joint
+  moved after its speed grew).
 - Reset: after the stop, with the cause cleared, Reset brings the group to
   Disabled or Standby, and nothing moves: the commanded and actual joints
   before and after agree within ``RESET_STILL_DEG`` and no recorded cycle
   around the reset moves.
 - No joint leaves its range, commanded or actual, in any recorded cycle.
 - Memory: RSS (``/proc/self/statm``, net of tracemalloc's own memory), the
-  largest tracemalloc growth by line and the collector's object count, from
-  the end of the first quarter of the run (``growth_from_s``) to its end;
-  threads: ``threading.active_count()`` at the end is not above the start.
+  largest tracemalloc growth by line, the traced total and the collector's
+  object count, from the end of the first quarter of the run
+  (``growth_from_s``) to its end, RSS and the traced total also over the
+  second half of that window (a plateau or a slope); at the end, the cyclic
+  garbage the worker's collections left in generation 1
+  (``gc_gen1_garbage_objects``; the worker runs with automatic collection off).
+  tracemalloc makes the run about 10x slower; ``--no-tracemalloc`` leaves it
+  off. Threads: ``threading.active_count()`` at the end is not above the start.
 - Unexpected error events (any error stop not caused by an injected fault,
   a planner bug, a worker crash) are counted in ``unexpected_errors``.
 
@@ -556,26 +565,35 @@ class Soak:
                     self.violation("reset", f"the robot moved {moved:.4f} deg in one cycle around "
                                    f"the reset at {rm.t_from_s:.3f} s")
 
+    def _samples(self, seconds: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The last ``seconds`` of cycles: worker time, commanded and actual joints."""
+        n = int(seconds / self.dt) + 2
+        if hasattr(self.cell, "samples_since"):
+            rec, _, _ = self.cell.samples_since(max(0, self.cell.samples_head() - n))
+            return (np.asarray(rec["t_s"], dtype=float),
+                    np.asarray(rec["cmd_q_deg"], dtype=float),
+                    np.asarray(rec["act_q_deg"], dtype=float))
+        # Before the Cell had a sample ring: the recorder's ring (every cycle while
+        # recording, which the soak always is).
+        rows = np.asarray(self.cell.worker.recorder.ring, dtype=float)
+        rows = rows.reshape(-1, len(COLUMNS))[-n:]
+        return rows[:, 0], rows[:, 1:7], rows[:, 7:13]
+
     def _check_ramp(self, mark: StopMark) -> None:
         """From the ErrorStop cycle to the end of the settling after standstill, no
         joint's commanded speed grows, except where a setpoint takes the actual
         position of an axis that did not move (its drive is off).
 
-        Judged on the worker's ring at full precision (the CSV's 6 decimals are
-        too coarse for a creep of a few thousandths of a degree).
+        Judged on the Cell's per-cycle sample ring at full precision (the CSV's 6
+        decimals are too coarse for a creep of a few thousandths of a degree).
         """
-        ring = getattr(self.cell.worker, "recorder", None)
-        if ring is None:
-            raise SoakError("the worker has no recorder ring: bench/soak.py needs updating")
-        rows = np.asarray(ring.ring, dtype=float).reshape(-1, len(COLUMNS))
-        t = rows[:, 0]
+        t, cmd, act = self._samples(self.t - mark.t_stop_s + 4 * self.dt)
         keep = (t >= mark.t_stop_s - 1.5 * self.dt) & (t <= mark.t_still_s + SETTLE_S + 1e-7)
-        rows, t = rows[keep], t[keep]
-        if len(rows) < 3 or t[0] > mark.t_stop_s - 0.5 * self.dt:
-            self.violation("ramp", f"{mark.kind}: the ring no longer holds the stop at "
-                           f"{mark.t_stop_s:.4f} s")
+        t, cmd, act = t[keep], cmd[keep], act[keep]
+        if len(t) < 3 or t[0] > mark.t_stop_s - 0.5 * self.dt:
+            self.violation("ramp", f"{mark.kind}: the sample ring no longer holds the stop "
+                           f"at {mark.t_stop_s:.4f} s")
             return
-        cmd, act = rows[:, 1:7], rows[:, 7:13]
         dq = np.diff(cmd, axis=0)
         speed = np.abs(dq) / np.diff(t)[:, None]
         gap = np.abs(cmd - act)
@@ -585,8 +603,12 @@ class Soak:
         grow = (np.diff(speed, axis=0) > tol) & ~to_actual[1:]
         if grow.any():
             self.tally.stop_ramp_violations += 1
-            r, j = np.argwhere(grow)[0]
-            back = float(np.abs(dq[r + 1:, j]).sum())
+            # The joint that moves furthest after its speed first grows.
+            firsts = {int(j): int(np.flatnonzero(grow[:, j])[0])
+                      for j in np.flatnonzero(grow.any(axis=0))}
+            moved = {j: float(np.abs(dq[r + 1:, j]).sum()) for j, r in firsts.items()}
+            j = max(moved, key=moved.__getitem__)
+            r, back = firsts[j], moved[j]
             self.tally.max_stop_creep_deg = max(self.tally.max_stop_creep_deg, back)
             self.violation("ramp", f"{mark.kind}: J{j + 1}'s commanded speed grows from "
                            f"{speed[r, j]:.4f} to {speed[r + 1, j]:.4f} deg/s at "
@@ -990,7 +1012,8 @@ def load_programs(robot: Robot, folder: Path = PROGRAMS_DIR) -> dict[str, Progra
 
 
 class MemoryWatch:
-    """RSS, tracemalloc and collector figures from ``growth_from_s`` to the end.
+    """RSS, tracemalloc and collector figures from ``growth_from_s`` to the end,
+    and at the end the cyclic garbage the worker's collections left behind.
 
     tracemalloc slows every allocation about tenfold, so it traces only from
     ``warmup_s`` before the first snapshot: long enough for the recorder's
@@ -999,65 +1022,108 @@ class MemoryWatch:
     tracemalloc's own memory.
     """
 
-    def __init__(self, growth_from_s: float, warmup_s: float) -> None:
+    def __init__(self, growth_from_s: float, warmup_s: float, trace: bool = True) -> None:
         self.growth_from_s = growth_from_s
-        self.warmup_s = warmup_s
+
+        self.warmup_s = warmup_s if trace else 0.0
+        self.trace = trace
         self.trace_start_s: float | None = None
         self.started_tracing = False
         self.base: tracemalloc.Snapshot | None = None
         self.base_s = 0.0
         self.rss_base = 0
         self.objects_base = 0
+        # (elapsed, RSS, traced bytes) once per activity: the second half of the
+        # window from these tells a plateau from a slope without a second snapshot.
+        self.samples: list[tuple[float, int, int]] = []
+        self.traced_base = 0
 
     @staticmethod
     def rss_net_kib() -> int:
         return _rss_kib() - tracemalloc.get_tracemalloc_memory() // 1024
 
     def __call__(self, elapsed_s: float) -> None:
+        if self.base is not None:
+            self.samples.append((elapsed_s, self.rss_net_kib(),
+                                 tracemalloc.get_traced_memory()[0]))
         if self.trace_start_s is None and elapsed_s >= self.growth_from_s - self.warmup_s:
             self.trace_start_s = elapsed_s
-            if not tracemalloc.is_tracing():
+            if self.trace and not tracemalloc.is_tracing():
                 tracemalloc.start()
                 self.started_tracing = True
         if (self.base is None and self.trace_start_s is not None
                 and elapsed_s >= self.growth_from_s
                 and elapsed_s - self.trace_start_s >= self.warmup_s):
-            self.base = tracemalloc.take_snapshot()
+            self.base = (tracemalloc.take_snapshot() if tracemalloc.is_tracing()
+                         else tracemalloc.Snapshot([], 1))
             self.base_s = elapsed_s
+            # After the snapshot: it is still there at the end, when these are
+            # taken again before the end's snapshot.
             self.rss_base = self.rss_net_kib()
-            self.objects_base = len(gc.get_objects())
+            self.traced_base = tracemalloc.get_traced_memory()[0]
+            self.objects_base = _tracked_objects()
 
     def finish(self, elapsed_s: float) -> dict[str, Any]:
         out: dict[str, Any] = {"growth_window_s": 0.0, "rss_growth_kib": 0,
                                "tracemalloc_total_growth_kib": 0.0,
                                "tracemalloc_top_growth_kib": 0.0,
-                               "tracemalloc_top_growth_at": "", "gc_objects_growth": 0}
+                               "tracemalloc_top_growth_at": "", "gc_objects_growth": 0,
+                               "rss_growth_second_half_kib": 0,
+                               "tracemalloc_total_growth_second_half_kib": 0.0}
         if self.base is not None:
-            end = tracemalloc.take_snapshot()
-            stats = end.compare_to(self.base, "lineno")
-            top = max(stats, key=lambda s: s.size_diff) if stats else None
+            rss_now = self.rss_net_kib()
+            traced_now = tracemalloc.get_traced_memory()[0]
+            objects_now = _tracked_objects()
+            mid = (self.base_s + elapsed_s) / 2
+            _, rss_mid, traced_mid = next((x for x in self.samples if x[0] >= mid),
+                                          (elapsed_s, rss_now, traced_now))
             out.update({
                 "growth_window_s": round(elapsed_s - self.base_s, 1),
-                "rss_growth_kib": self.rss_net_kib() - self.rss_base,
-                "gc_objects_growth": len(gc.get_objects()) - self.objects_base,
-                "tracemalloc_total_growth_kib": round(sum(s.size_diff for s in stats) / 1024, 1),
+                "rss_growth_kib": rss_now - self.rss_base,
+                "rss_growth_second_half_kib": rss_now - rss_mid,
+                "gc_objects_growth": objects_now - self.objects_base,
+                "tracemalloc_total_growth_kib": round((traced_now - self.traced_base) / 1024, 1),
+                "tracemalloc_total_growth_second_half_kib": round(
+                    (traced_now - traced_mid) / 1024, 1),
             })
-            if top is not None:
-                frame = top.traceback[0]
-                out["tracemalloc_top_growth_kib"] = round(top.size_diff / 1024, 1)
-                out["tracemalloc_top_growth_at"] = f"{Path(frame.filename).name}:{frame.lineno}"
+            if tracemalloc.is_tracing():
+                stats = tracemalloc.take_snapshot().compare_to(self.base, "lineno")
+                top = max(stats, key=lambda s: s.size_diff) if stats else None
+                if top is not None:
+                    name, lineno = _line(top)
+                    out["tracemalloc_top_growth_kib"] = round(top.size_diff / 1024, 1)
+                    out["tracemalloc_top_growth_at"] = f"{Path(name).name}:{lineno}"
         out["rss_end_kib"] = self.rss_net_kib()
         if self.started_tracing:
             tracemalloc.stop()
+        # With automatic collection off, cyclic garbage that survived a young
+        # collection waits in generation 1 for the worker's own collections.
+        # Count what is left (the run is over: collecting now changes nothing
+        # the soak judged).
+        gc.collect(0)
+        out["gc_gen1_garbage_objects"] = gc.collect(1)
         return out
 
 
+def _line(stat: tracemalloc.StatisticDiff) -> tuple[str, int]:
+    frame = stat.traceback[0]
+    return frame.filename, frame.lineno
+
+
+def _tracked_objects() -> int:
+    """Objects the collector tracks, after the young collection the worker does
+    every cycle anyway (the driver allocated while the worker waited)."""
+    gc.collect(0)
+    return len(gc.get_objects())
+
+
 def soak(robot_seconds: float, seed: int, period_s: float = 0.002,
-         growth_from_s: float | None = None) -> dict[str, Any]:
+         growth_from_s: float | None = None, trace: bool = True) -> dict[str, Any]:
     """Run the soak for ``robot_seconds`` of worker time; returns the flat result.
 
     Memory growth is measured from ``growth_from_s`` of robot time (default: the
-    end of the first quarter) to the end of the run.
+    end of the first quarter) to the end of the run; ``trace=False`` leaves
+    tracemalloc off (RSS and the collector's figures only, about 10x faster).
     """
     robot = load_robot()
     programs = load_programs(robot)
@@ -1065,7 +1131,8 @@ def soak(robot_seconds: float, seed: int, period_s: float = 0.002,
     workdir = Path(tempfile.mkdtemp(prefix="er50-soak-"))
     result: dict[str, Any] = {"seed": seed, "period_ms": period_s * 1e3}
     warmup = RING_ROWS * period_s + 5.0
-    watch = MemoryWatch(robot_seconds / 4 if growth_from_s is None else growth_from_s, warmup)
+    watch = MemoryWatch(robot_seconds / 4 if growth_from_s is None else growth_from_s, warmup,
+                        trace)
     fatal = ""
     try:
         cell = Cell(transport="thread", sim_time=True, period_s=period_s,
@@ -1187,6 +1254,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--seed", type=int, default=1, help="the schedule's seed (default 1)")
     parser.add_argument("--period-ms", type=float, default=2.0,
                         help="the worker's cycle period, 1..8 ms (default 2)")
+    parser.add_argument("--no-tracemalloc", action="store_true",
+                        help="RSS and collector figures only (about 10x faster)")
     parser.add_argument("--no-fail", action="store_true",
                         help="exit 0 even when a target is missed")
     args = parser.parse_args(argv)
@@ -1198,7 +1267,8 @@ def main(argv: list[str] | None = None) -> None:
     from _targets import finish
 
     try:
-        result = soak(args.robot_minutes * 60.0, args.seed, args.period_ms / 1e3)
+        result = soak(args.robot_minutes * 60.0, args.seed, args.period_ms / 1e3,
+                      trace=not args.no_tracemalloc)
     except SoakError as exc:
         print(f"soak: {exc}", file=sys.stderr)
         sys.exit(1)

@@ -8,6 +8,7 @@ moves), a closed pipe, a symlink loop in the programs folder and Ctrl-C.
 from __future__ import annotations
 
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -169,7 +170,8 @@ def test_a_closed_pipe_during_a_run_stops_it_quietly() -> None:
                          capture_output=True, text=True, timeout=60)
     assert res.returncode == EXIT_BROKEN_PIPE, res.stderr
     assert res.stderr == ""
-    assert res.stdout.splitlines()[1].startswith("  t=    0.000 s  line 10: MoveJ")
+    # The first statement starts within a few cycles of the run (real time).
+    assert re.match(r"  t=    0\.0\d\d s  line 10: MoveJ", res.stdout.splitlines()[1]), res.stdout
     assert time.monotonic() - t0 < 8.0  # stopped, not run to its end (9 s of motion)
 
 

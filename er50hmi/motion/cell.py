@@ -42,7 +42,9 @@ HEARTBEAT_PERIOD_S = 0.1
 LEASE_RENEW_S = 0.04
 # While waiting, the holder's thread wakes this often to renew.
 _WAIT_SLICE_S = 0.02
-STATUS_CAPACITY = 16384
+# The status channel: the largest allowed status (64 frames and tools, long names, a
+# 4 KiB recording path, a dozen warnings) is about 15 KiB; room to spare.
+STATUS_CAPACITY = 65536
 SPIN_MAX_S = 150e-6
 REPLY_MEMORY = 20000
 

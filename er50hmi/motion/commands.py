@@ -471,6 +471,15 @@ class DefineFrame(Command):
 
 
 @dataclass(frozen=True)
+class DeleteFrame(Command):
+    """Remove a named tool or user frame (the robot file's tool stays; the active one
+    only at standstill, and then the robot file's tool / the base frame takes over)."""
+
+    name: str = spec(Name(reserved=RESERVED_FRAME_NAMES))
+    kind: str = spec(Choice(FRAME_KINDS))
+
+
+@dataclass(frozen=True)
 class SelectFrame(Command):
     """Select the frame that Cartesian jog uses: "base", "tool" or a user frame name."""
 

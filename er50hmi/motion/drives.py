@@ -103,6 +103,7 @@ class DriveSet:
         self.settle_tol_deg = SETTLE_COUNTS / min(robot.counts_per_deg)
         self.powered = False      # every drive in operation enabled (from the feedback)
         self.act_q: Joints = (0.0,) * self.dof
+        self.act_v: Joints = (0.0,) * self.dof   # per-cycle actual joint velocity
         self.fault_reset = False  # a reset is in progress: faulted drives get a fault reset
         self._has_plant = callable(getattr(bus, "plant_joints_deg", None))
 
@@ -111,9 +112,12 @@ class DriveSet:
         self.inp = self.bus.open()
         self.read()
 
-    def read(self) -> None:
+    def read(self, dt_s: float = 0.0) -> None:
         inp = self.inp
+        prev = self.act_q
         self.act_q = self.robot.joints_from_counts(inp.position_actual, self.compensation)
+        if dt_s > 0.0:
+            self.act_v = tuple((a - b) / dt_s for a, b in zip(self.act_q, prev, strict=True))
         enabled = True
         for i in range(self.dof):
             st = state_of(inp.statusword[i])
@@ -138,7 +142,7 @@ class DriveSet:
 
     def exchange(self, dt_s: float) -> None:
         self.inp = self.bus.exchange(self.out, dt_s)
-        self.read()
+        self.read(dt_s)
 
     def disable_now(self) -> None:
         """Controlword 0 (disable voltage) to every drive with the next exchange:

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -18,6 +19,10 @@ from er50hmi.kinematics.frames import Frame, user_from_base
 from er50hmi.kinematics.robot import Robot
 
 RESERVED_FRAMES = ("base", "tool")
+# At most this many tools and this many user frames: the status snapshot carries
+# them all and must fit its shared-memory channel (tests/motion/test_status.py).
+MAX_TOOLS = 32
+MAX_USER_FRAMES = 32
 
 
 class FrameSet:
@@ -26,6 +31,9 @@ class FrameSet:
         model = robot.model
         self.tools: dict[str, np.ndarray | None] = {
             model.tool_name: robot.default_tool if any(model.tool_pose) else None}
+        self.tool_poses: dict[str, tuple[float, ...]] = {
+            model.tool_name: tuple(float(v) for v in model.tool_pose)}
+        self.robot_tool = model.tool_name
         self.tool_name = model.tool_name
         self.user_frames: dict[str, Frame] = {}
         self.frame_name = "base"
@@ -48,13 +56,49 @@ class FrameSet:
             return f"frame {name}: pose needs 6 finite values"
         if kind not in ("tool", "user"):
             return f"frame kind must be tool or user, not {kind!r}"
+        if name == self.robot_tool and kind == "tool":
+            return f"the robot file's tool {name!r} cannot be redefined here (edit the robot file)"
+        table: dict[str, Any] = self.tools if kind == "tool" else self.user_frames
+        limit = MAX_TOOLS if kind == "tool" else MAX_USER_FRAMES
+        if name not in table and len(table) >= limit:
+            return (f"no room for {kind} frame {name!r}: at most {limit} {kind} frames "
+                    "(delete one first)")
         frame = Frame(name, kind, tuple(float(v) for v in pose),  # type: ignore[arg-type]
                       self.robot.convention)
         if kind == "tool":
             self.tools[name] = frame.matrix
+            self.tool_poses[name] = frame.pose
         else:
             self.user_frames[name] = frame
         return ""
+
+    def delete(self, name: str, kind: str) -> str:
+        """Remove a tool or user frame; '' when done. The active one falls back to the
+        robot file's tool / the base frame (the worker allows that only at standstill)."""
+        if kind == "tool":
+            if name == self.robot_tool:
+                return f"the robot file's tool {name!r} cannot be deleted"
+            if name not in self.tools:
+                return f"no tool {name!r} (known: {', '.join(self.tools)})"
+            del self.tools[name]
+            del self.tool_poses[name]
+            if self.tool_name == name:
+                self.tool_name = self.robot_tool
+            return ""
+        if kind == "user":
+            if name not in self.user_frames:
+                known = ", ".join(self.user_frames) or "none"
+                return f"no user frame {name!r} (known: {known})"
+            del self.user_frames[name]
+            if self.frame_name == name:
+                self.frame_name = "base"
+            return ""
+        return f"frame kind must be tool or user, not {kind!r}"
+
+    def poses(self) -> tuple[tuple[str, str, tuple[float, ...]], ...]:
+        """(kind, name, pose) of every tool (flange -> TCP) and user frame (user -> base)."""
+        return (*(("tool", n, p) for n, p in self.tool_poses.items()),
+                *(("user", n, f.pose) for n, f in self.user_frames.items()))
 
     def select_frame(self, name: str) -> str:
         if name not in self.frame_names:

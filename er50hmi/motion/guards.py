@@ -239,6 +239,22 @@ def can_define_frame(s: Status, name: str, kind: str) -> Verdict:
     return OK
 
 
+def can_delete_frame(s: Status, name: str, kind: str) -> Verdict:
+    """The active tool or jog frame only at standstill (the TCP or the jog axes would
+    change meaning under a motion)."""
+    bad = _unreachable(s)
+    if bad is not None:
+        return bad
+    known = s.tools if kind == "tool" else s.frames
+    if name not in known:
+        return _no(f"no {'tool' if kind == 'tool' else 'user frame'} {name!r}")
+    active = s.tool if kind == "tool" else s.frame
+    if name == active and _busy(s):
+        return _no(f"the active {'tool' if kind == 'tool' else 'frame'} {name!r} cannot be "
+                   "deleted while moving")
+    return OK
+
+
 def can_release_stop(s: Status) -> Verdict:
     bad = _unreachable(s)
     if bad is not None:

@@ -120,6 +120,18 @@ class CommandHandlers:
             self._tool_changed()
         self._reply(cmd, ReplyKind.DONE)
 
+    def _on_DeleteFrame(self, cmd: c.DeleteFrame) -> None:
+        v = guards.can_delete_frame(self._status_now(), cmd.name, cmd.kind)
+        if not v:
+            return self._reject(cmd, v)
+        was_active = cmd.kind == "tool" and cmd.name == self.frames.tool_name
+        why = self.frames.delete(cmd.name, cmd.kind)
+        if why:
+            return self._reject(cmd, why)
+        if was_active:
+            self._tool_changed()
+        self._reply(cmd, ReplyKind.DONE)
+
     def _on_SelectFrame(self, cmd: c.SelectFrame) -> None:
         v = guards.can_select_frame(self._status_now(), cmd.name)
         if not v:

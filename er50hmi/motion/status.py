@@ -130,11 +130,16 @@ class Status:
     cmd_joints_deg: tuple[float, ...] = (0.0,) * 6    # commanded
     tcp_pose: tuple[float, ...] = (0.0,) * 6          # actual TCP, base frame
     tcp_pose_frame: tuple[float, ...] = (0.0,) * 6    # actual TCP in the selected frame
+    cmd_tcp_pose: tuple[float, ...] = (0.0,) * 6      # commanded TCP, base frame
     tcp_speed_mm_s: float = 0.0                       # commanded TCP speed
+    cmd_joint_vel_deg_s: tuple[float, ...] = (0.0,) * 6   # commanded joint velocities
+    act_joint_vel_deg_s: tuple[float, ...] = (0.0,) * 6   # actual (per cycle, quantised)
+    following_error_deg: tuple[float, ...] = (0.0,) * 6   # commanded - actual joint
     axis_states: tuple[AxisState, ...] = (AxisState.DISABLED,) * 6
     group_state: GroupState = GroupState.DISABLED
     drive_states: tuple[str, ...] = ("",) * 6         # CiA 402 state names
     drive_errors: tuple[int, ...] = (0,) * 6
+    drive_error_texts: tuple[str, ...] = ("",) * 6    # decoded, "" when no error
     powered: bool = False
     estop_latched: bool = False
     stop_held: bool = False
@@ -146,6 +151,8 @@ class Status:
     tool: str = "flange"
     frames: tuple[str, ...] = ("base", "tool")
     tools: tuple[str, ...] = ("flange",)
+    # (kind, name, pose) of every tool (flange -> TCP) and user frame (user -> base)
+    frame_poses: tuple[tuple[str, str, tuple[float, ...]], ...] = ()
     lease_alive: bool = False
     active_command: str = ""
     active_id: int = 0

@@ -11,6 +11,7 @@ from __future__ import annotations
 from dataclasses import replace
 from typing import TYPE_CHECKING
 
+from er50hmi.fieldbus.cia402 import error_text
 from er50hmi.kinematics.orientation import matrix_to_pose
 from er50hmi.motion.status import CycleInfo, Status
 
@@ -71,19 +72,25 @@ def build_status(w: MotionWorker) -> Status:
     frames = w.frames
     drives = w.drives
     act_pose = matrix_to_pose(robot.forward_rows(drives.act_q, frames.tool), robot.convention)
+    cmd_pose = matrix_to_pose(robot.forward_rows(w.cmd_q, frames.tool), robot.convention)
+    codes = drives.inp.error_code
     m = w.motion
     active = m.kind if m is not None else ("EStop" if w.brake is not None else "")
     return Status(
         seq=w.seq, t_s=w.t, joints_deg=drives.act_q, cmd_joints_deg=w.cmd_q,
         tcp_pose=tuple(act_pose), tcp_pose_frame=frames.pose_in_frame(act_pose),
+        cmd_tcp_pose=tuple(cmd_pose),
         tcp_speed_mm_s=w.safety.commanded_speed(w.cmd_q, w.cmd_v, frames.tool),
+        cmd_joint_vel_deg_s=tuple(w.cmd_v), act_joint_vel_deg_s=drives.act_v,
+        following_error_deg=tuple(a - b for a, b in zip(w.cmd_q, drives.act_q, strict=True)),
         axis_states=tuple(w.axes), group_state=w.group,
         drive_states=tuple(s.value if s is not None else "unknown" for s in drives.states),
-        drive_errors=tuple(drives.inp.error_code), powered=drives.powered,
+        drive_errors=tuple(codes), powered=drives.powered,
+        drive_error_texts=tuple(error_text(code) if code else "" for code in codes),
         estop_latched=w.estop_latched, stop_held=w.stop_held, paused=w.paused,
         mode=w.mode, speed_mode=w.speed_mode, override_percent=w.override * 100,
         frame=frames.frame_name, tool=frames.tool_name,
-        frames=frames.frame_names, tools=tuple(frames.tools),
+        frames=frames.frame_names, tools=tuple(frames.tools), frame_poses=frames.poses(),
         lease_alive=w.watch.lease_alive(w.t), active_command=active,
         active_id=m.id if m is not None else 0, active_tag=m.tag if m is not None else 0,
         progress=m.progress if m is not None else 0.0,

@@ -62,6 +62,7 @@ WELL_FORMED: list[c.Command] = [
     c.DefineFrame(name="gripper", kind="tool", pose=(0.0, 0.0, 150.0, 0.0, 0.0, 0.0)),
     c.DefineFrame(name="table 2", kind="user", pose=[100, 0, 0, 0, 0, 90]),
     c.DefineFrame(name="t" * c.NAME_MAX_LEN, kind="user", pose=np.zeros(6)),
+    c.DeleteFrame(name="gripper", kind="tool"), c.DeleteFrame(name="table 2", kind="user"),
     c.SelectFrame("base"), c.SelectFrame("tool"), c.SelectTool("flange"), c.Heartbeat(),
     c.HoldToRun(), c.HoldToRun(0.0), c.HoldToRun(c.HOLD_TO_RUN_MAX_S),
     c.JogJoint(axis=6, direction=-1), c.JogJoint(axis=np.int64(1), direction=1),

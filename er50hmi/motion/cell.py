@@ -63,6 +63,11 @@ class CellConfig:
     samples_history_s: float = 60.0   # the sample ring holds at least this much (s)
     heartbeat_timeout_s: float = 0.5  # no client heartbeat this long: motion pauses
     not_responding_s: float = 0.3     # no new status this long: "controller not responding"
+    # Tool and user frames defined before the first cycle: (kind, name, pose), e.g.
+    # from the cell folder; then the active tool and jog frame ("" = the defaults).
+    frames: tuple[tuple[str, str, tuple[float, ...]], ...] = ()
+    tool: str = ""
+    frame: str = ""
 
 
 class ControllerLost(RuntimeError):
@@ -142,7 +147,11 @@ def _build_worker(cfg: CellConfig, port: Any, realtime: tuple[bool, str],
         from er50hmi.motion.samples import SampleRing, capacity_for
 
         samples = SampleRing(capacity_for(cfg.period_s, cfg.samples_history_s))
-    return MotionWorker(robot, bus, port, wcfg, samples, stops)
+    worker = MotionWorker(robot, bus, port, wcfg, samples, stops)
+    problems = worker.frames.load(cfg.frames, cfg.tool, cfg.frame)
+    if problems:
+        raise ValueError("cell frames: " + "; ".join(problems))
+    return worker
 
 
 def motion_process_main(cfg: CellConfig, commands: Any, outbox: Any, shm_name: str,
@@ -167,23 +176,40 @@ def motion_process_main(cfg: CellConfig, commands: Any, outbox: Any, shm_name: s
     from er50hmi.motion.samples import SharedSampleRing, capacity_for
     from er50hmi.motion.stopword import StopWatch
 
-    port = _ProcessPort(commands, outbox, shm_name)
-    samples = SharedSampleRing(shm_name + "-samples",
-                               capacity_for(cfg.period_s, cfg.samples_history_s))
-    stops = StopWatch.attach(shm_name + "-stop")
     try:
+        port = _ProcessPort(commands, outbox, shm_name)
+    except Exception as exc:
+        _startup_failed(outbox, exc)
+        return
+    samples = stops = None
+    try:
+        samples = SharedSampleRing(shm_name + "-samples",
+                                   capacity_for(cfg.period_s, cfg.samples_history_s))
+        stops = StopWatch.attach(shm_name + "-stop")
         worker = _build_worker(cfg, port, realtime, heartbeat=True, samples=samples,
                                stops=stops)
-        worker.start()
-        ready.set()
-        worker.join()
+    except Exception as exc:  # the reason goes to the client, which raises it from start()
+        _startup_failed(outbox, exc)
+        worker = None
+    try:
+        if worker is not None:
+            worker.start()
+            ready.set()
+            worker.join()
     finally:
-        stops.close()
-        samples.close()
+        if stops is not None:
+            stops.close()
+        if samples is not None:
+            samples.close()
         port.writer.close()
         port.writer.unlink()
         outbox.close()
         outbox.join_thread()
+
+
+def _startup_failed(outbox: Any, exc: BaseException) -> None:
+    outbox.put(Event(0.0, Severity.ERROR, EventCode.STARTUP_FAILED,
+                     f"{exc}" if str(exc) else type(exc).__name__))
 
 
 # ---- client ------------------------------------------------------------------------------
@@ -196,7 +222,9 @@ class Cell:
                  mode: c.OperatingMode = c.OperatingMode.MANUAL,
                  realtime: bool = True, bus: str = "sim",
                  samples_history_s: float = 60.0, heartbeat_timeout_s: float = 0.5,
-                 not_responding_s: float = 0.3) -> None:
+                 not_responding_s: float = 0.3,
+                 frames: Sequence[tuple[str, str, Sequence[float]]] = (),
+                 tool: str = "", frame: str = "") -> None:
         if transport not in ("thread", "process"):
             raise ValueError(f"transport must be 'thread' or 'process', not {transport!r}")
         if transport == "process" and sim_time:
@@ -205,7 +233,9 @@ class Cell:
         self.config = CellConfig(period_s, sim_time, robot_file,
                                  tuple(initial_joints_deg) if initial_joints_deg else None,
                                  mode, realtime, bus, samples_history_s,
-                                 heartbeat_timeout_s, not_responding_s)
+                                 heartbeat_timeout_s, not_responding_s,
+                                 tuple((k, n, tuple(float(v) for v in p)) for k, n, p in frames),
+                                 tool, frame)
         # Replies by command id, the newest REPLY_MEMORY ids (a cell runs for weeks).
         self._replies: OrderedDict[int, list[Reply]] = OrderedDict()
         self._cond = threading.Condition()
@@ -238,9 +268,14 @@ class Cell:
 
             self._port = _ThreadPort()
             self._stopword: Any = StopWord()
-            self.worker = _build_worker(self.config, self._port,
-                                        (False, "thread transport (no real-time scheduling)"),
-                                        heartbeat=False, stops=StopWatch(self._stopword.buf))
+            try:
+                self.worker = _build_worker(
+                    self.config, self._port, (False, "thread transport (no real-time "
+                                                     "scheduling)"),
+                    heartbeat=False, stops=StopWatch(self._stopword.buf))
+            except Exception as exc:
+                self._started = False
+                raise ControllerLost(f"the motion worker did not start: {exc}") from exc
             self.worker.start()
             self._outbox: Any = self._port.outbox
             self._commands: Any = self._port.commands
@@ -264,10 +299,13 @@ class Cell:
             while not ready.wait(0.05):
                 if not self._proc.is_alive() or time.monotonic() > deadline:
                     code = self._proc.exitcode
+                    why = self._startup_reason()
                     self._proc.kill()
                     self._proc.join(5)
                     self._stopword.close()
                     self._started = False
+                    if why:
+                        raise ControllerLost(f"the motion process did not start: {why}")
                     raise ControllerLost(
                         "the motion process did not start" + (
                             f" (exit code {code})" if code is not None else " within 30 s"))
@@ -283,6 +321,14 @@ class Cell:
         while self.status().seq == 0 and time.monotonic() < deadline and not self._lost:
             time.sleep(0.005)
         return self
+
+    def _startup_reason(self) -> str:
+        """What a motion process that failed to start said (it puts it on the outbox)."""
+        with contextlib.suppress(Exception):
+            item = self._outbox.get(timeout=1.0)
+            if isinstance(item, Event) and item.code == EventCode.STARTUP_FAILED:
+                return item.message
+        return ""
 
     def _spawn(self, fn: Callable[[], None], name: str) -> None:
         t = threading.Thread(target=fn, name=name, daemon=True)

@@ -72,6 +72,26 @@ class FrameSet:
             self.user_frames[name] = frame
         return ""
 
+    def load(self, frames: Sequence[tuple[str, str, Sequence[float]]], tool: str = "",
+             frame: str = "") -> list[str]:
+        """Define ``frames`` ((kind, name, pose), e.g. from the cell folder) and select
+        ``tool`` / ``frame`` ('' keeps the defaults); returns the problems, each naming
+        the frame (a bad entry is skipped, the others are defined)."""
+        problems = []
+        for kind, name, pose in frames:
+            why = self.define(name, kind, pose)
+            if why:
+                problems.append(f"{kind} frame {name!r}: {why}")
+        if tool:
+            why = self.select_tool(tool)
+            if why:
+                problems.append(f"active tool: {why}")
+        if frame:
+            why = self.select_frame(frame)
+            if why:
+                problems.append(f"active frame: {why}")
+        return problems
+
     def delete(self, name: str, kind: str) -> str:
         """Remove a tool or user frame; '' when done. The active one falls back to the
         robot file's tool / the base frame (the worker allows that only at standstill)."""

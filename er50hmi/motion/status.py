@@ -81,6 +81,7 @@ class EventCode(StrEnum):
     NOT_RESPONDING = "not_responding"      # client side: no new status for a while
     RESPONDING = "responding"
     CONTROLLER_LOST = "controller_lost"    # client side: the motion process is gone
+    STARTUP_FAILED = "startup_failed"      # the motion process could not start (why)
     MOTION = "motion"
     BAD_COMMAND = "bad_command"
     INTERNAL_ERROR = "internal_error"      # an exception in the cycle, with its traceback

@@ -155,6 +155,8 @@ class CommandHandlers:
         """The TCP changed meaning: rows so far keep their tool, the speed monitor
         starts afresh (the TCP 'moves' by the tool change, the robot does not)."""
         self.recorder.flush()
+        self._commit_samples()
+        self._prev_cmd_tcp = None
         self.safety.restart_speed_watch()
 
     def _jog_setup(self) -> jogs.JogSetup:

@@ -99,6 +99,24 @@ class SampleRing:
         self._head = h + 1
         self._hdr[_W_HEAD] = h + 1
 
+    def write_many(self, block: np.ndarray) -> None:
+        """Several records at once: ``block`` is (n, SAMPLE_FLOATS - 1), the fields after
+        ``seq``. The head advances once all of them are in place."""
+        n = len(block)
+        if n == 0:
+            return
+        h, cap = self._head, self.capacity
+        if n > cap:  # only the newest fit; the older ones count as lost to readers
+            h += n - cap
+            block = block[n - cap:]
+            n = cap
+        idx = np.arange(h, h + n)
+        slots = idx % cap
+        self._flat[slots, 0] = idx
+        self._flat[slots, 1:] = block
+        self._head = h + n
+        self._hdr[_W_HEAD] = h + n
+
     def reader(self) -> SampleReader:
         """A reader over the same buffer (thread transport)."""
         return SampleReader(self.buf)

@@ -28,7 +28,6 @@ same code runs on a real-time grid (``Ticker``) or on simulated time.
 from __future__ import annotations
 
 import contextlib
-import math
 import threading
 import time
 import traceback
@@ -36,9 +35,10 @@ from collections.abc import Callable
 from dataclasses import dataclass, replace
 from typing import Any, Protocol
 
+import numpy as np
+
 from er50hmi.fieldbus.bus import DriveBus
 from er50hmi.fieldbus.cia402 import Wish
-from er50hmi.kinematics.orientation import matrix_to_pose
 from er50hmi.kinematics.robot import Robot
 from er50hmi.motion import commands as c
 from er50hmi.motion import guards
@@ -97,6 +97,9 @@ RT_FLUSH_ROWS = 100
 GC_MIN_PENDING = 200
 GC_GEN1_EVERY = 500
 GC_FULL_EVERY = 15000
+# Samples reach the ring in batches of this many cycles (64 ms at 2 ms): one
+# vectorised FK for all costs about what two scalar ones do, per batch.
+SAMPLE_BATCH = 32
 # The same internal error is reported again at most this often (s of worker time).
 INTERNAL_REPEAT_S = 1.0
 _BRAKING_DISABLES = (ErrorKind.EMERGENCY_STOP, ErrorKind.INTERNAL)
@@ -154,7 +157,10 @@ class MotionWorker(CommandHandlers, threading.Thread):
                                  clock=lambda: self.t)
         self.samples = samples if samples is not None else SampleRing(
             capacity_for(config.period_s))
-        self._prev_cmd_tcp: tuple[float, ...] | None = None
+        self._prev_cmd_tcp: np.ndarray | None = None
+        # Sample rows wait here (t, mono, cmd q, act q, lateness, tag) for one batch FK.
+        self._stage = np.empty((SAMPLE_BATCH, 4 + 2 * self.dof))
+        self._staged = 0
         self.stops = stops if stops is not None else StopWatch(StopWord().buf)
         # commanded joints and their per-cycle velocity
         self.cmd_q: Joints = (0.0,) * self.dof
@@ -267,6 +273,8 @@ class MotionWorker(CommandHandlers, threading.Thread):
             finally:
                 self._flush_outgoing()
         finally:
+            with contextlib.suppress(Exception):
+                self._commit_samples()
             try:
                 self.recorder.stop()
             finally:
@@ -401,22 +409,37 @@ class MotionWorker(CommandHandlers, threading.Thread):
             self.recorder.add((self.t, *self.cmd_q, *self.drives.plant_joints(), float(tag)))
 
     def _sample(self, ticker: Ticker | None) -> None:
-        """This cycle's record in the sample ring (commanded/actual joints and TCP)."""
-        robot, tool, conv = self.robot, self.frames.tool, self.robot.convention
-        cmd_q = self.cmd_q
-        act_q = self.drives.plant_joints()
-        cmd_tcp = matrix_to_pose(robot.forward_rows(cmd_q, tool), conv)
-        act_tcp = matrix_to_pose(robot.forward_rows(act_q, tool), conv)
-        prev = self._prev_cmd_tcp
-        speed = 0.0 if prev is None else math.dist(cmd_tcp[:3], prev[:3]) / self.dt
-        self._prev_cmd_tcp = cmd_tcp
+        """This cycle's joints into the staging rows; every few cycles the TCP poses of
+        the staged rows are computed in one batch and the records go to the ring."""
         late_us = 0.0
         if ticker is not None:
             late_us = max(0.0, (ticker.last_wake_ns - ticker.deadline_ns) / 1000.0)
         tag = self.motion.tag if self.motion is not None else 0
-        self.samples.write((self.t, time.monotonic(), *cmd_q, *act_q, *cmd_tcp, *act_tcp, speed,
-                            *(a - b for a, b in zip(cmd_q, act_q, strict=True)), late_us,
-                            float(tag)))
+        k = self._staged
+        self._stage[k] = (self.t, time.monotonic(), *self.cmd_q, *self.drives.plant_joints(),
+                          late_us, float(tag))
+        self._staged = k + 1
+        if self._staged >= len(self._stage):
+            self._commit_samples()
+
+    def _commit_samples(self) -> None:
+        n = self._staged
+        if n == 0:
+            return
+        raw = self._stage[:n]
+        self._staged = 0
+        dof = self.dof
+        cmd_q, act_q = raw[:, 2:2 + dof], raw[:, 2 + dof:2 + 2 * dof]
+        tool = self.frames.tool
+        both = self.robot.poses_batch(np.vstack((cmd_q, act_q)), tool)
+        cmd_tcp, act_tcp = both[:n], both[n:]
+        prev = self._prev_cmd_tcp if self._prev_cmd_tcp is not None else cmd_tcp[0, :3]
+        path = np.vstack((prev, cmd_tcp[:, :3]))
+        speed = np.linalg.norm(np.diff(path, axis=0), axis=1) / self.dt
+        self._prev_cmd_tcp = cmd_tcp[-1, :3].copy()
+        self.samples.write_many(np.hstack((
+            raw[:, :2], cmd_q, act_q, cmd_tcp, act_tcp, speed[:, None], cmd_q - act_q,
+            raw[:, 2 + 2 * dof:])))
 
     def _plan(self, budget_end_ns: int | None) -> None:
         self.plans.plan_in_slack(budget_end_ns, cmd_q=self.cmd_q,
@@ -682,7 +705,7 @@ class MotionWorker(CommandHandlers, threading.Thread):
             self._finish_motion(failed=m.abort_reason)
         elif m.done:
             self._finish_motion()
-        self._answer_stops()
+        self._answer_stops(moved=q != q_prev)
         return q
 
     def _start_next(self, q_prev: Joints) -> Motion | None:
@@ -707,9 +730,11 @@ class MotionWorker(CommandHandlers, threading.Thread):
         self._group_event(ev)
         return m
 
-    def _answer_stops(self) -> None:
+    def _answer_stops(self, moved: bool = False) -> None:
+        """Stop, Abort and Pause are done once the robot stands still: the motion's
+        ramp is at rest and this cycle's setpoint did not move (``moved``)."""
         m = self.motion
-        still = m is None or m.standstill
+        still = (m is None or m.standstill) and not moved
         if still:
             for w in (*self.stop_waiters, *self.pause_waiters):
                 self._emit(Reply(w.id, ReplyKind.DONE, "", w.command))

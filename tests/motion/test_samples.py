@@ -89,6 +89,7 @@ def test_samples_equal_the_csv_recording(rec_path: Path) -> None:
         p = cell.status().tcp_pose
         with Recording(cell, rec_path) as rec:
             done(cell, c.MoveL(pose=pose_moved(p, dx=80.0, dz=-40.0), speed_mm_s=200.0, tag=7))
+        done(cell, c.Dwell(0.1))  # the last batch of samples reaches the ring
         got, _, lost = cell.samples_since(seq)
     rows = rec.rows
     assert lost == 0

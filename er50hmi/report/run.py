@@ -130,7 +130,10 @@ def run_program(path: str, *, fast: bool = False, record: str | None = None,
                     return
 
         ex = Executor(cell, program, on_step=on_step, on_notice=on_notice)
-        ex.run()
+        started = ex.run()
+        if not started:
+            fail(f"er50hmi run: the program cannot start: {started.reason}")
+            return RunResult(1, time.perf_counter() - t_wall, 0.0, None, started.reason)
         try:
             while ex.state in (RunState.RUNNING, RunState.STEPPING):
                 ex.wait(0.05)

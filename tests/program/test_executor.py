@@ -11,7 +11,6 @@ import math
 import time
 
 import numpy as np
-import pytest
 
 from er50hmi.kinematics import load_robot
 from er50hmi.motion import commands as mc
@@ -21,7 +20,6 @@ from er50hmi.program import compile_program
 from er50hmi.program.executor import (
     TRANSITIONS,
     Executor,
-    ExecutorError,
     RunEvent,
     RunState,
     next_state,
@@ -201,5 +199,5 @@ def test_a_runtime_fault_stops_the_program_and_names_the_line() -> None:
         assert ex.wait(10.0) is RunState.ERROR
         msg = ex.status().message
         assert "line 2" in msg and "A2" in msg
-        with pytest.raises(ExecutorError):
-            ex.pause()
+        v = ex.pause()
+        assert not v and v.reason.startswith("the program stopped with an error")

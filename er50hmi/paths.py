@@ -1,14 +1,22 @@
-"""Where er50hmi finds its shipped files (robot files, forms, programs).
+"""Where er50hmi finds its shipped files (robot files, forms, programs) and where the
+cell folder (what the user edits: tool and user frames, later settings) lives.
 
 The project is installed editable from its checkout, so the top-level
 ``resources/``, ``ui/`` and ``programs/`` folders sit beside the package.
-``ER50HMI_ROOT`` overrides the location (packaging sets it).
+``ER50HMI_ROOT`` overrides the location (packaging sets it). Shipped files are
+read-only resources; everything a user changes goes to the cell folder
+(:func:`default_cell_dir`, or ``--cell-dir``), never next to them.
 """
 
 from __future__ import annotations
 
 import os
 from pathlib import Path
+
+from platformdirs import user_config_dir
+
+# Overrides the default cell folder (a test suite, or a kiosk that keeps it elsewhere).
+CELL_DIR_ENV = "ER50HMI_CELL_DIR"
 
 
 def project_root() -> Path:
@@ -32,3 +40,13 @@ def example_programs_dir() -> Path:
 
 def ui_dir() -> Path:
     return project_root() / "ui"
+
+
+def default_cell_dir() -> Path:
+    """The cell folder when ``--cell-dir`` is not given: ``$ER50HMI_CELL_DIR``, else
+    ``user_config_dir("er50hmi")/cells/default`` (``~/.config/er50hmi/cells/default`` on
+    Linux). Only a save creates it."""
+    env = os.environ.get(CELL_DIR_ENV)
+    if env:
+        return Path(env)
+    return Path(user_config_dir("er50hmi")) / "cells" / "default"

@@ -679,7 +679,8 @@ class Executor:
         kind = type(step).__name__
         prefix = f"run from line {step.line}: " if self._from_line else ""
         if gap > AT_START_JOINT_DEG:
-            note = (f"{prefix}line {step.line}: the {kind} starts at {start}, {gap:.3f} deg "
+            head = prefix or f"line {step.line}: "
+            note = (f"{head}the {kind} starts at {start}, {gap:.3f} deg "
                     f"(largest joint) from where the robot stands: approaching {start} first "
                     f"with MoveJ at {APPROACH_SPEED_PERCENT:g} %")
             with self._lock:

@@ -2,14 +2,16 @@
 
 Sub-commands: ``kin`` (forward/inverse kinematics), ``check`` (compile
 programs), ``run`` (run a program on the simulated cell), ``programs`` (the
-programs folder) and ``points`` (teach points of a program file). Each command's
+programs folder), ``points`` (teach points of a program file) and ``frames``
+(tool and user frames of the cell folder). Each command's
 module is imported only when that command runs, so a headless command never
 loads Qt.
 
 Owns what a user of the command line meets: the argument grammar (negative
 numbers are values, counts are checked with a message saying what is needed,
-``--robot`` and ``--dir`` work before and after the command), loading the
-robot file once for every command, and the way a command ends: an exit code
+``--robot``, ``--dir`` and ``--cell-dir`` work before and after the command), loading
+the robot file once for every command, handing the cell folder's tool table to
+``check`` and ``run``, and the way a command ends: an exit code
 and at most one line on stderr, never a traceback (a closed pipe ends quietly
 with 141, Ctrl-C with 130, an unexpected error with one line and 70).
 """
@@ -38,6 +40,7 @@ DEBUG_ENV = "ER50HMI_DEBUG"
 
 JOINTS = "joint values (J1..J6)"
 POSE = "pose values (X Y Z A B C)"
+POINT = "point values (X Y Z)"
 # Bounds of what a number on the command line can mean, checked where it is read (the
 # kinematics overflows on 1e308): no robot file's joint range leaves +-720 deg (two
 # turns), no arm reaches 100 m, and one turn either way says every Euler angle.
@@ -47,6 +50,7 @@ ANGLE_LIMIT_DEG = 360.0
 _JOINT_BOUNDS = tuple((f"J{i}", JOINT_LIMIT_DEG, "deg") for i in range(1, 7))
 _POSE_BOUNDS = (*((axis, POSITION_LIMIT_MM, "mm") for axis in "XYZ"),
                 *((axis, ANGLE_LIMIT_DEG, "deg") for axis in "ABC"))
+_POINT_BOUNDS = _POSE_BOUNDS[:3]
 # argparse takes any "-<digit>..." it cannot read as its own narrow integer/decimal
 # pattern for an option: "-1e1" and "-inf" would be "unrecognized arguments".
 _NEGATIVE_NUMBER = re.compile(
@@ -71,9 +75,11 @@ def _finite(text: str) -> float:
     return value
 
 
-def _exactly(what: str, bounds: tuple[tuple[str, float, str], ...]) -> type[argparse.Action]:
+def _exactly(what: str, bounds: tuple[tuple[str, float, str], ...],
+             append: bool = False) -> type[argparse.Action]:
     """An action that takes any number of values and says what is needed if they are wrong:
-    how many, and each value's bound (name, +-limit, unit)."""
+    how many, and each value's bound (name, +-limit, unit). ``append``: the option may be
+    repeated, each time with its own values (a list of lists)."""
 
     class Exactly(argparse.Action):
         def __call__(self, parser: argparse.ArgumentParser, namespace: argparse.Namespace,
@@ -86,16 +92,28 @@ def _exactly(what: str, bounds: tuple[tuple[str, float, str], ...]) -> type[argp
                 if abs(value) > limit:
                     parser.error(f"{where}{name} = {value:g} {unit} is outside "
                                  f"-{limit:g}..{limit:g} {unit}")
-            setattr(namespace, self.dest, list(values))
+            if append:
+                setattr(namespace, self.dest,
+                        [*(getattr(namespace, self.dest, None) or []), list(values)])
+            else:
+                setattr(namespace, self.dest, list(values))
 
     return Exactly
 
 
-def _numbers(p: argparse.ArgumentParser, *flags: str, what: str, metavar: str, help: str,
-             **kwargs: Any) -> None:
-    bounds = _POSE_BOUNDS if what == POSE else _JOINT_BOUNDS
-    p.add_argument(*flags, nargs="*", type=_finite, action=_exactly(what, bounds),
+def _numbers(p: Any, *flags: str, what: str, metavar: str, help: str,
+             append: bool = False, **kwargs: Any) -> None:
+    bounds = {POSE: _POSE_BOUNDS, POINT: _POINT_BOUNDS}.get(what, _JOINT_BOUNDS)
+    p.add_argument(*flags, nargs="*", type=_finite, action=_exactly(what, bounds, append),
                    metavar=metavar, help=help, **kwargs)
+
+
+def _tolerance(text: str) -> float:
+    value = _finite(text)
+    if not 0.0 < value <= 100.0:
+        raise argparse.ArgumentTypeError(f"tolerance must be above 0 and at most 100 mm, "
+                                         f"not {text}")
+    return value
 
 
 def _period(text: str) -> float:
@@ -106,7 +124,7 @@ def _period(text: str) -> float:
 
 
 def _option_parents() -> list[argparse.ArgumentParser]:
-    """``--robot`` and ``--dir`` as every command accepts them after its name.
+    """``--robot``, ``--dir`` and ``--cell-dir`` as every command accepts them after its name.
 
     SUPPRESS keeps a command's unset option from overwriting the value given
     before the command (argparse copies a sub-parser's defaults over it).
@@ -117,10 +135,14 @@ def _option_parents() -> list[argparse.ArgumentParser]:
     folder = _Parser(add_help=False)
     folder.add_argument("--dir", metavar="FOLDER", default=argparse.SUPPRESS,
                         help="programs folder (default: the user's data folder)")
+    folder.add_argument("--cell-dir", metavar="DIR", default=argparse.SUPPRESS,
+                        help="cell folder: tool and user frames (default: the user's "
+                             "config folder)")
     return [robot, folder]
 
 
 def _parser() -> argparse.ArgumentParser:
+    from er50hmi.paths import default_cell_dir
     from er50hmi.program.cli_files import PROGRAM_RULE
     from er50hmi.program.files import default_programs_dir
 
@@ -128,7 +150,8 @@ def _parser() -> argparse.ArgumentParser:
         prog="er50hmi",
         description="HMI and motion controller for the EFORT ER50 robot. "
                     "Without a command: start the HMI on the simulated cell.",
-        epilog="--robot and --dir may also be given after the command. Exit codes: 0 done, "
+        epilog="--robot and --dir may also be given after the command, as may --cell-dir. "
+               "Exit codes: 0 done, "
                "1 the command failed (the reason is printed), 2 bad arguments, "
                "130 interrupted (Ctrl-C).",
     )
@@ -136,6 +159,9 @@ def _parser() -> argparse.ArgumentParser:
                    help="robot file for every command (default: the shipped ER50)")
     p.add_argument("--dir", metavar="FOLDER", default=None,
                    help=f"programs folder (default: {default_programs_dir()})")
+    p.add_argument("--cell-dir", metavar="DIR", default=None,
+                   help=f"cell folder: tool and user frames that check, run and frames use "
+                        f"(default: {default_cell_dir()})")
     common = _option_parents()
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
 
@@ -186,6 +212,7 @@ def _parser() -> argparse.ArgumentParser:
 
     _programs_parsers(sub, common)
     _points_parsers(sub, common, PROGRAM_RULE)
+    _frames_parsers(sub, common)
     return p
 
 
@@ -236,6 +263,64 @@ def _points_parsers(sub: Any, common: list[argparse.ArgumentParser], rule: str) 
     p = tsub.add_parser("delete", help="delete a point (refused while it is used)",
                         parents=common)
     p.add_argument("name")
+
+
+def _frames_parsers(sub: Any, common: list[argparse.ArgumentParser]) -> None:
+    from er50hmi.kinematics.calibration import DEFAULT_TCP_TOLERANCE_MM
+
+    frm = sub.add_parser("frames", parents=common,
+                         help="tool and user frames of the cell folder: list, set, delete, "
+                              "select, calibrate-tool, calibrate-user",
+                         description="Tool frames (flange -> TCP) and user frames (user -> "
+                                     "base) saved in the cell folder (--cell-dir); every "
+                                     "Cell, check and run starts with them.")
+    fsub = frm.add_subparsers(dest="frames_command", required=True,
+                              metavar="list|set|delete|select|calibrate-tool|calibrate-user")
+    fsub.add_parser("list", help="list the tools and user frames (* active)", parents=common)
+    p = fsub.add_parser("set", help="define or replace a tool or user frame", parents=common,
+                        usage="%(prog)s [-h] [--robot FILE] [--cell-dir DIR] NAME "
+                              "(--tool | --user) X Y Z A B C")
+    p.add_argument("name", metavar="NAME")
+    kind = p.add_mutually_exclusive_group(required=True)
+    _numbers(kind, "--tool", what=POSE, metavar="X..C", dest="tool_pose",
+             help="a tool: flange -> TCP pose, X Y Z (mm) A B C (deg)")
+    _numbers(kind, "--user", what=POSE, metavar="X..C", dest="user_pose",
+             help="a user frame: user -> base pose, X Y Z (mm) A B C (deg)")
+    p = fsub.add_parser("delete", help="delete a tool or user frame", parents=common)
+    p.add_argument("name", metavar="NAME")
+    kind = p.add_mutually_exclusive_group(required=True)
+    kind.add_argument("--tool", action="store_true", help="NAME is a tool")
+    kind.add_argument("--user", action="store_true", help="NAME is a user frame")
+    p = fsub.add_parser("select", help="choose the active tool and/or frame", parents=common)
+    p.add_argument("--tool", dest="select_tool", metavar="NAME",
+                   help="the active tool (the robot file's tool or a defined one)")
+    p.add_argument("--frame", dest="select_frame", metavar="NAME",
+                   help="the active frame: base, tool or a user frame")
+    p = fsub.add_parser(
+        "calibrate-tool", parents=common,
+        help="a tool's TCP from 4 or more joint vectors touching one fixed tip",
+        usage="%(prog)s [-h] [--tolerance MM] [--robot FILE] [--cell-dir DIR] NAME "
+              "--joints J1..J6 --joints J1..J6 --joints J1..J6 --joints J1..J6 [...]")
+    p.add_argument("name", metavar="NAME")
+    _numbers(p, "--joints", what=JOINTS, metavar="J1..J6", append=True, required=True,
+             help="the joints (deg) at one touch of the tip; repeat 4 or more times from "
+                  "clearly different orientations")
+    p.add_argument("--tolerance", type=_tolerance, default=DEFAULT_TCP_TOLERANCE_MM,
+                   metavar="MM", help="largest residual accepted (default "
+                                      f"{DEFAULT_TCP_TOLERANCE_MM:g} mm)")
+    p = fsub.add_parser(
+        "calibrate-user", parents=common,
+        help="a user frame from three points: origin, a point on +x, a point in the xy plane",
+        usage="%(prog)s [-h] [--robot FILE] [--cell-dir DIR] NAME "
+              "(--origin X Y Z | --joints-origin J1..J6) (--x-point X Y Z | --joints-x J1..J6) "
+              "(--xy-point X Y Z | --joints-xy J1..J6)")
+    p.add_argument("name", metavar="NAME")
+    for flag, jflag, what in (("--origin", "--joints-origin", "the origin"),
+                              ("--x-point", "--joints-x", "a point on the +x axis"),
+                              ("--xy-point", "--joints-xy", "a point in the xy plane (+y side)")):
+        _numbers(p, flag, what=POINT, metavar="X Y Z", help=f"{what}, in the base frame (mm)")
+        _numbers(p, jflag, what=JOINTS, metavar="J1..J6",
+                 help=f"{what} as joints (deg): the TCP of the active tool there")
 
 
 def _fmt(values: Sequence[float], digits: int = 4) -> str:
@@ -289,7 +374,17 @@ def _cmd_kin(args: argparse.Namespace, robot: Robot) -> int:
     return 0 if res.ok else 1
 
 
-def _cmd_check(args: argparse.Namespace, robot: Robot | None) -> int:
+def _cell_tools(args: argparse.Namespace, robot: Robot, command: str) -> dict[str, Any]:
+    """The cell folder's tool table for the compiler; its problems printed as warnings."""
+    from er50hmi.cellfolder import cell_frames
+
+    loaded = cell_frames(args.cell_dir, robot)
+    for problem in loaded.problems:
+        print(f"er50hmi {command}: warning: {problem}", file=sys.stderr)
+    return dict(loaded.tools)
+
+
+def _cmd_check(args: argparse.Namespace, robot: Robot) -> int:
     from er50hmi.program import check_files
     from er50hmi.program.cli_files import locate_program
     from er50hmi.program.files import ProgramFileError
@@ -300,10 +395,11 @@ def _cmd_check(args: argparse.Namespace, robot: Robot | None) -> int:
             paths.append(str(locate_program(name, args.dir)))
         except ProgramFileError:
             paths.append(name)  # check reports it as unreadable, at the name given
-    return check_files(paths, robot=robot)
+    return check_files(paths, robot=robot, tools=_cell_tools(args, robot, "check"))
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
+    from er50hmi.cellfolder import CellFolder
     from er50hmi.program.cli_files import locate_program
     from er50hmi.program.files import ProgramFileError
     from er50hmi.report.run import run_program
@@ -315,7 +411,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
         return 1
     return run_program(str(path), fast=args.fast, record=args.record,
                        report_md=args.report, plot_png=args.plot,
-                       robot_file=args.robot, period_s=args.period_ms / 1000.0).exit_code
+                       robot_file=args.robot, period_s=args.period_ms / 1000.0,
+                       cell_folder=CellFolder(args.cell_dir)).exit_code
 
 
 def _demo(parser: argparse.ArgumentParser, robot: Robot) -> int:
@@ -349,8 +446,9 @@ def _dispatch(argv: Sequence[str] | None) -> int:
     command = args.command
     robot: Robot | None = None
     # A --robot given is always loaded, so a bad file is reported whatever the command;
-    # without one, only the commands that compute with the robot load the shipped file.
-    needs_robot = command in (None, "kin") or (
+    # without one, only the commands that compute with the robot load the shipped file
+    # (check and frames: the cell folder's frames are checked against its tool).
+    needs_robot = command in (None, "kin", "check", "frames") or (
         command == "points" and args.points_command in ("add", "update"))
     if args.robot is not None or needs_robot:
         robot = _load_robot(args.robot)
@@ -360,7 +458,13 @@ def _dispatch(argv: Sequence[str] | None) -> int:
         assert robot is not None
         return _cmd_kin(args, robot)
     if command == "check":
+        assert robot is not None
         return _cmd_check(args, robot)
+    if command == "frames":
+        from er50hmi.frames_cli import frames_main
+
+        assert robot is not None
+        return frames_main(args, robot)
     if command == "programs":
         from er50hmi.program.cli_files import programs_main
 

@@ -14,7 +14,7 @@ from __future__ import annotations
 import os
 import stat
 import sys
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TextIO
 
@@ -77,8 +77,9 @@ def read_program_bytes(path: str | Path, shown: str) -> bytes:
         os.close(fd)
 
 
-def check_source(data: bytes, file: str, robot: Robot | None = None) -> tuple[Diagnostic, ...]:
-    """The diagnostics of one file's bytes."""
+def check_source(data: bytes, file: str, robot: Robot | None = None,
+                 tools: Mapping[str, Sequence[float]] | None = None) -> tuple[Diagnostic, ...]:
+    """The diagnostics of one file's bytes; ``tools``: the cell's tool table by name."""
     problem = utf8_problem(data)
     if problem is not None:
         # Line and column as the compiler counts them (a lone CR ends a line too).
@@ -87,12 +88,14 @@ def check_source(data: bytes, file: str, robot: Robot | None = None) -> tuple[Di
         return (Diagnostic(file, line, col,
                            f"not UTF-8 text: {problem.reason} at byte offset {problem.offset}"),)
     text = data[len(BOM):].decode("utf-8") if data.startswith(BOM) else data.decode("utf-8")
-    return compile_program(text, file=file, robot=robot).diagnostics
+    return compile_program(text, file=file, robot=robot, tools=tools).diagnostics
 
 
 def check_files(paths: Sequence[str | Path], out: TextIO | None = None,
-                robot: Robot | None = None) -> int:
-    """Check program files; print diagnostics and a summary to ``out``.
+                robot: Robot | None = None,
+                tools: Mapping[str, Sequence[float]] | None = None) -> int:
+    """Check program files; print diagnostics and a summary to ``out``. ``tools``: the
+    cell folder's tool table (flange -> TCP poses by name) the programs may use.
 
     Returns 1 if any file has an error (or cannot be read), else 0.
     """
@@ -106,7 +109,7 @@ def check_files(paths: Sequence[str | Path], out: TextIO | None = None,
         except _NotReadable as exc:
             diags: tuple[Diagnostic, ...] = (Diagnostic(shown, 1, 1, str(exc)),)
         else:
-            diags = check_source(data, shown, robot)
+            diags = check_source(data, shown, robot, tools)
         for d in diags:
             counts[d.severity] += 1
             print(d.render(), file=stream)

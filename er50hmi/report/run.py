@@ -20,8 +20,9 @@ import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TextIO
+from typing import Any, TextIO
 
+from er50hmi.cellfolder import CellFolder
 from er50hmi.motion import commands as mc
 from er50hmi.motion.cell import Cell
 from er50hmi.motion.status import ReplyKind
@@ -46,7 +47,9 @@ class RunResult:
 def run_program(path: str, *, fast: bool = False, record: str | None = None,
                 report_md: str | None = None, plot_png: str | None = None,
                 robot_file: str | None = None, period_s: float = 0.002,
-                out: TextIO | None = None) -> RunResult:
+                out: TextIO | None = None, cell_folder: CellFolder | None = None) -> RunResult:
+    """Run the program at ``path``; ``cell_folder``: the cell folder whose tools and user frames
+    the compiler and the Cell use (None: the robot file's tool only)."""
     stream = out if out is not None else sys.stdout
     t_wall = time.perf_counter()
 
@@ -78,7 +81,14 @@ def run_program(path: str, *, fast: bool = False, record: str | None = None,
     except RobotFileError as exc:
         fail(f"er50hmi run: {exc}; nothing was moved")
         return RunResult(1, 0.0, 0.0, None, "bad robot file")
-    result = compile_program(text, file=path, robot=robot)
+    cell_kwargs: dict[str, Any] = {}
+    tools: dict[str, tuple[float, ...]] = {}
+    if cell_folder is not None:
+        loaded = cell_folder.load_frames(robot)
+        for problem in loaded.problems:
+            fail(f"er50hmi run: warning: {problem}")
+        cell_kwargs, tools = loaded.cell_kwargs(), dict(loaded.tools)
+    result = compile_program(text, file=path, robot=robot, tools=tools)
     for d in result.diagnostics:
         if d.severity is Severity.ERROR or d.severity is Severity.WARNING:
             say(d.render())
@@ -97,7 +107,7 @@ def run_program(path: str, *, fast: bool = False, record: str | None = None,
         f"{plural(len(program.steps), 'statement')})")
     code, message, robot_s = 0, "", 0.0
     with Cell(transport="thread", sim_time=fast, mode=mc.OperatingMode.AUTOMATIC,
-              robot_file=robot_file, period_s=period_s) as cell:
+              robot_file=robot_file, period_s=period_s, **cell_kwargs) as cell:
         r = cell.call(mc.Power(on=True), 10.0)
         if r.kind is not ReplyKind.DONE:
             fail(f"er50hmi run: power on failed: {r.reason}")

@@ -537,11 +537,7 @@ class Soak:
             self.violation("recording", f"recording gap between {t[i]:.4f} and {t[i + 1]:.4f} s")
         dq = np.diff(cmd, axis=0)
         ratio = np.abs(dq) / (self.vmax * self.dt)
-        # The setpoint taking the actual position: it lands on the actual, which
-        # did not make the step itself (a braked or dragged axis), from further off.
-        gap = np.abs(cmd - act)
-        to_actual = ((gap[1:] < SNAP_TOLERANCE_DEG) & (gap[:-1] > gap[1:])
-                     & (np.abs(np.diff(act, axis=0)) < 0.5 * np.abs(dq)))
+        to_actual = _to_actual(cmd, act, dq)
         snap = (ratio > 1.0) & to_actual
         if snap.any():
             self.tally.setpoint_snaps += int(snap.sum())
@@ -596,9 +592,7 @@ class Soak:
             return
         dq = np.diff(cmd, axis=0)
         speed = np.abs(dq) / np.diff(t)[:, None]
-        gap = np.abs(cmd - act)
-        to_actual = ((gap[1:] < SNAP_TOLERANCE_DEG) & (gap[:-1] > gap[1:])
-                     & (np.abs(np.diff(act, axis=0)) < 0.5 * np.abs(dq)))
+        to_actual = _to_actual(cmd, act, dq)
         tol = RAMP_COUNTS_PER_CYCLE / (np.asarray(self.robot.counts_per_deg) * self.dt)
         grow = (np.diff(speed, axis=0) > tol) & ~to_actual[1:]
         if grow.any():
@@ -613,7 +607,7 @@ class Soak:
             self.violation("ramp", f"{mark.kind}: J{j + 1}'s commanded speed grows from "
                            f"{speed[r, j]:.4f} to {speed[r + 1, j]:.4f} deg/s at "
                            f"{t[r + 2]:.4f} s, {t[r + 2] - mark.t_stop_s:.3f} s after the "
-                           f"ErrorStop; it moves {back:.4f} deg more")
+                           f"ErrorStop; it moves {back:.6f} deg more")
 
     # ---- modes and power ----------------------------------------------------------------
     def _ensure(self, mode: c.OperatingMode) -> None:
@@ -995,6 +989,20 @@ class Soak:
         self.holding = False
         self.until(lambda s: s.group_state is GroupState.STANDBY and s.tcp_speed_mm_s < 1e-9,
                    MANUAL_STOP_MAX_S, "standstill after the MoveJ")
+
+
+def _to_actual(cmd: np.ndarray, act: np.ndarray, dq: np.ndarray) -> np.ndarray:
+    """Per cycle and joint: the setpoint took the actual position (rows of
+    commanded and actual joints; ``dq`` their commanded steps).
+
+    It lands on the actual position the worker read (the previous row's: the
+    feedback of the previous exchange) or on this row's, from further off, and
+    the actual did not make the step itself (a braked axis, or one a load
+    dragged away; a coupled wrist joint may still move a little)."""
+    gap_before = np.abs(cmd[:-1] - act[:-1])
+    gap = np.minimum(np.abs(cmd[1:] - act[:-1]), np.abs(cmd[1:] - act[1:]))
+    return ((gap < SNAP_TOLERANCE_DEG) & (gap_before > gap)
+            & (np.abs(np.diff(act, axis=0)) < 0.5 * np.abs(dq)))
 
 
 # ---- the whole run ------------------------------------------------------------------------------

@@ -185,9 +185,11 @@ def table_problems(table: FrameTable, robot: Robot) -> list[str]:
     for kind, limit in (("tool", MAX_TOOLS - 1), ("user", MAX_USER_FRAMES)):
         seen: set[str] = set()
         for e in table.entries(kind):
-            why = name_problem(e.name) or pose_problem(list(e.pose))
+            why = name_problem(e.name)
             if why:
-                problems.append(f"{kind} {e.name!r}: {why}")
+                problems.append(f"{kind} {why}")
+            elif pose_problem(list(e.pose)):
+                problems.append(f"{kind} {e.name!r}: {pose_problem(list(e.pose))}")
             if e.name in seen:
                 problems.append(f"{kind} {e.name!r} is defined twice")
             seen.add(e.name)
@@ -544,9 +546,12 @@ class CellFolder:
                      pose: Sequence[float]) -> SaveResult:
         """Define (or replace) a tool or user frame and save."""
         _check_kind(kind)
-        why = name_problem(name) or pose_problem(list(pose))
+        why = name_problem(name)
         if why:
-            raise CellFolderError(f"{kind} {name!r}: {why}")
+            raise CellFolderError(f"{_noun(kind)} {why}")
+        why = pose_problem(list(pose))
+        if why:
+            raise CellFolderError(f"{_noun(kind)} {name!r}: {why}")
         if kind == "tool" and name == robot.model.tool_name:
             raise CellFolderError(f"tool {name!r} is the robot file's tool: change it in the "
                                   "robot file, not in the cell folder")

@@ -840,7 +840,12 @@ class Executor:
                 if self._state in (RunState.RUNNING, RunState.STEPPING):
                     self._resume_event = (RunEvent.STEP if self._state is RunState.STEPPING
                                           else RunEvent.RESUME)
-                    why = self._worker_note or "a Pause sent to the controller"
+                    # The status can come before the event that says why.
+                    if st.mode is mc.OperatingMode.MANUAL and not st.lease_alive:
+                        why = "hold-to-run released"
+                    else:
+                        why = self._worker_note or ("a Pause sent to the controller, or the "
+                                                    "client heartbeat lost")
                     self._go(RunEvent.PAUSE, f"line {self._active_line}: paused by the "
                              f"controller ({why}): resume to continue")
                 self._worker_paused_seen = True

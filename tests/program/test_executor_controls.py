@@ -4,9 +4,9 @@ Every control's verdict in every state of the transition table; controls that
 return at once while the worker is busy (resume included); callbacks called by
 the executor's thread without its lock (they may call back into it); a raising
 callback ending in Error rather than a dead thread; a pause the worker makes by
-itself (a Pause sent to the cell, a MANUAL hold-to-run lapse) shown as Paused
-and resumable; run from a line with its announced approach and fresh Jump
-counters; breakpoints.
+itself (a Pause sent to the cell, a MANUAL hold-to-run lapse, a lost client
+heartbeat on the process transport) shown as Paused and resumable; run from
+a line with its announced approach and fresh Jump counters; breakpoints.
 """
 
 from __future__ import annotations
@@ -361,3 +361,30 @@ def test_a_breakpoint_pauses_before_its_line_and_jump_counters_start_fresh() -> 
         # Fresh counters: the Jump jumps twice again, three passes, then line 5.
         assert lines == [3, 4, 3, 4, 3, 4, 5]
         assert ex.status().executed == 7
+
+
+def test_a_lost_client_heartbeat_pauses_the_program_and_resume_continues() -> None:
+    # The heartbeat is watched on the process transport only.
+    end = _pose_from(START_Q, dx=150.0)
+    src = (f"MoveJ joints ({_fmt(START_Q)}), 50;\n"
+           f"MoveL ({_fmt(end)}), 100;\n")
+    prog = _program(src)
+    with Cell(transport="process", mode=mc.OperatingMode.AUTOMATIC,
+              initial_joints_deg=START_Q, heartbeat_timeout_s=0.3) as cell:
+        assert cell.call(mc.Power(on=True), 10.0).kind.value == "done"
+        ex = Executor(cell, prog)
+        assert ex.run()
+        end_t = time.monotonic() + 10.0
+        while cell.status().progress < 0.2 or cell.status().active_command != "MoveL":
+            cell.keep_alive(0.01)
+            assert time.monotonic() < end_t
+        time.sleep(0.6)  # the caller's thread (a frozen GUI) sends no heartbeat
+        assert ex.state is RunState.PAUSED
+        assert "heartbeat lost" in ex.status().message
+        cell.keep_alive(0.05)  # the GUI is back
+        assert ex.resume()
+        end_t = time.monotonic() + 20.0
+        while ex.state is not RunState.IDLE:
+            cell.keep_alive(0.02)
+            assert time.monotonic() < end_t, ex.status()
+        assert ex.status().message == "program finished"

@@ -170,10 +170,6 @@ class ExecutorStatus:
     breakpoints: tuple[int, ...] = ()
 
 
-class ExecutorError(RuntimeError):
-    pass
-
-
 @dataclass
 class _Interrupted:
     """Where a Stop left a motion statement."""

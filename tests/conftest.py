@@ -4,12 +4,15 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import tempfile
 import threading
 import time
 
 import pytest
 
 os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
+# The suite never reads or writes the developer's own cell folder (frames, settings).
+os.environ["ER50HMI_CELL_DIR"] = tempfile.mkdtemp(prefix="er50hmi-test-cell-")
 
 
 def _ours() -> list[str]:

@@ -312,6 +312,8 @@ class Cell:
             from er50hmi.motion.shm import SnapshotReader
 
             self._reader = SnapshotReader(self._shm_name)
+            # One reader, many client threads (GUI, executor): reads take turns.
+            self._reader_lock = threading.Lock()
             from er50hmi.motion.samples import SharedSampleReader
 
             self._samples = SharedSampleReader(self._shm_name + "-samples")
@@ -441,6 +443,11 @@ class Cell:
             self._last_renew = now
             self._commands.put(c.HoldToRun())
 
+    @property
+    def holding(self) -> bool:
+        """The enabling switch is pressed by one of this client's threads."""
+        return self._holder is not None
+
     def claim_heartbeat(self) -> None:
         """From now on the calling thread is the one whose calls are the heartbeat
         (by default the thread that started the cell)."""
@@ -566,7 +573,8 @@ class Cell:
             st = self._last_status
             if self._started and not self._lost:
                 with contextlib.suppress(Exception):
-                    got = self._reader.read_obj()
+                    with self._reader_lock:
+                        got = self._reader.read_obj()
                     if got is not None:
                         st = got
         now = time.monotonic()

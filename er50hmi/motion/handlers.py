@@ -22,6 +22,7 @@ from er50hmi.motion.status import (
     ErrorKind,
     EventCode,
     GroupState,
+    PauseReason,
     Reply,
     ReplyKind,
     Severity,
@@ -239,7 +240,7 @@ class CommandHandlers:
         if not v:
             return self._reject(cmd, v)
         self._reply(cmd, ReplyKind.ACCEPTED)
-        self.paused = True
+        self._pause(PauseReason.COMMAND)
         if self.motion is not None:
             self.motion.halt()
         self.pause_waiters.append(Waiter(cmd.id, cmd.type_name))

@@ -90,6 +90,15 @@ class EventCode(StrEnum):
     WORKER_CRASH = "worker_crash"          # the last resort: the cycle itself ended
 
 
+class PauseReason(Enum):
+    """Why the motion is paused on its path (``Status.paused``)."""
+
+    NONE = ""
+    COMMAND = "command"        # a Pause command
+    LEASE = "lease"            # MANUAL: the hold-to-run lease lapsed
+    HEARTBEAT = "heartbeat"    # the client's heartbeat stopped
+
+
 class Severity(Enum):
     INFO = "info"
     WARNING = "warning"
@@ -145,6 +154,7 @@ class Status:
     estop_latched: bool = False
     stop_held: bool = False
     paused: bool = False
+    pause_reason: PauseReason = PauseReason.NONE
     mode: OperatingMode = OperatingMode.MANUAL
     speed_mode: SpeedMode = SpeedMode.SLOW
     override_percent: float = 100.0

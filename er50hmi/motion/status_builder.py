@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING
 
 from er50hmi.fieldbus.cia402 import error_text
 from er50hmi.kinematics.orientation import matrix_to_pose
-from er50hmi.motion.status import CycleInfo, Status
+from er50hmi.motion.status import CycleInfo, PauseReason, Status
 
 if TYPE_CHECKING:
     from er50hmi.motion.worker import MotionWorker
@@ -88,6 +88,7 @@ def build_status(w: MotionWorker) -> Status:
         drive_errors=tuple(codes), powered=drives.powered,
         drive_error_texts=tuple(error_text(code) if code else "" for code in codes),
         estop_latched=w.estop_latched, stop_held=w.stop_held, paused=w.paused,
+        pause_reason=w.pause_reason if w.paused else PauseReason.NONE,
         mode=w.mode, speed_mode=w.speed_mode, override_percent=w.override * 100,
         frame=frames.frame_name, tool=frames.tool_name,
         frames=frames.frame_names, tools=tuple(frames.tools), frame_poses=frames.poses(),

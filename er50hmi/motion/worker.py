@@ -70,6 +70,7 @@ from er50hmi.motion.status import (
     Event,
     EventCode,
     GroupState,
+    PauseReason,
     Reply,
     ReplyKind,
     Severity,
@@ -179,6 +180,7 @@ class MotionWorker(CommandHandlers, threading.Thread):
         self.estop_latched = False
         self.stop_held = False
         self.paused = False
+        self.pause_reason = PauseReason.NONE
         self.motion: Motion | None = None
         self.last_id = 0
         # operations in progress
@@ -242,6 +244,12 @@ class MotionWorker(CommandHandlers, threading.Thread):
             axes.append(a)
         self.group = nxt
         self.axes = axes
+
+    def _pause(self, why: PauseReason) -> None:
+        """Paused on the path until an explicit Resume; the first reason stays."""
+        if not self.paused:
+            self.pause_reason = why
+        self.paused = True
 
     def _needs_lease(self) -> str:
         if self.mode is c.OperatingMode.MANUAL and not self.watch.lease_alive(self.t):
@@ -625,7 +633,7 @@ class MotionWorker(CommandHandlers, threading.Thread):
         elif (m is not None and self.mode is c.OperatingMode.MANUAL and not lease_alive
               and not m.halted):
             m.halt()
-            self.paused = True
+            self._pause(PauseReason.LEASE)
             self._event(Severity.WARNING, EventCode.LEASE,
                         "hold-to-run released: motion paused on its path (resume to continue)")
         if self.watch.client_newly_lost():
@@ -637,7 +645,7 @@ class MotionWorker(CommandHandlers, threading.Thread):
             elif m is not None or self.plans.queue:
                 if m is not None:
                     m.halt()
-                self.paused = True
+                self._pause(PauseReason.HEARTBEAT)
             self._event(Severity.ERROR, EventCode.CLIENT_LOST,
                         "client heartbeat lost: motion stopped on its path "
                         "(Resume to continue)")
@@ -688,7 +696,10 @@ class MotionWorker(CommandHandlers, threading.Thread):
         if self.brake is not None or self.disable_at is not None:
             return self._brake_step(q_prev)
         if not self.drives.powered:
-            return self.drives.act_q
+            # Enabled axes hold their setpoint (a healthy axis beside a faulted one must
+            # not creep back by its following lag); the others follow their actual
+            # position (``drives.hold_disabled``), so the next enable starts there.
+            return q_prev
         m = self.motion
         if m is None and self.plans.queue and not self.paused:
             m = self._start_next(q_prev)

@@ -110,16 +110,10 @@ def test_memory_and_threads_stay_bounded(run: dict[str, Any]) -> None:
         f"threads {run['threads_start']} -> {run['threads_end']}: " + _why(run))
 
 
-# ---- the defect the soak found, reduced ---------------------------------------------------
+# ---- the defect the soak found (fixed), reduced -----------------------------------------
 FAR = (-60.0, 20.0, 100.0, -80.0, 100.0, -100.0)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "worker defect found by the soak (issue #7 section 6): after the braking ramp of an "
-    "ErrorStop with one drive in fault, the setpoints of the healthy axes take their "
-    "lagging actual positions every cycle (_motion_target returns act_q while not "
-    "powered), so they creep back by their following lag instead of holding the "
-    "stopped setpoints (the E-stop path waits for the servos to settle)"))
 def test_an_error_stop_from_a_drive_fault_holds_the_healthy_axes_still(
         tmp_path: Path) -> None:
     """At the default 2 ms, a drive fault on A1 at 30 % of a 50 % MoveJ: from the

@@ -19,7 +19,7 @@ import pytest
 from er50hmi.motion import commands as c
 from er50hmi.motion.cell import Cell
 from er50hmi.motion.speeds import LEASE_TIMEOUT_S
-from er50hmi.motion.status import ReplyKind
+from er50hmi.motion.status import PauseReason, ReplyKind
 
 from .helpers import AUTOMATIC, MANUAL, Q_GENERAL, done, expect, pose_moved, power_on
 
@@ -101,7 +101,7 @@ def test_a_caller_that_stops_renewing_pauses_a_manual_movej(manual_cell: Cell) -
     assert LEASE_TIMEOUT_S - 0.01 < t_brake - t_last <= LEASE_BOUND_S, t_brake - t_last
     assert t_still - t_brake < 1.0
     st = cell.status()
-    assert st.paused and 0.0 < st.progress < 1.0
+    assert st.paused and 0.0 < st.progress < 1.0 and st.pause_reason is PauseReason.LEASE
     # Held again and resumed, it finishes on its path.
     done(cell, c.Resume())
     expect(cell.wait(move, 60.0), ReplyKind.DONE)
@@ -121,6 +121,7 @@ def test_a_caller_whose_heartbeat_stops_pauses_an_automatic_movel() -> None:
         events = [e for e in cell.events() if e.code == "client_lost"]
         st = cell.status()
         assert st.paused and 0.0 < st.progress < 1.0 and events
+        assert st.pause_reason is PauseReason.HEARTBEAT
         assert 0.3 - 0.01 < t_brake - t_last <= 0.3 + LEASE_BOUND_S - LEASE_TIMEOUT_S
         assert t_still - t_brake < 1.0
         # The pause holds until an explicit Resume; then the line is finished.
@@ -170,3 +171,27 @@ def test_a_stalled_motion_process_is_reported_as_not_responding() -> None:
         assert back is not None
         codes = [e.code for e in cell.events()]
     assert codes.index("not_responding") < codes.index("responding")
+
+
+def test_status_reads_from_several_client_threads_never_tear() -> None:
+    with Cell(transport="process", mode=AUTOMATIC, initial_joints_deg=Q_GENERAL) as cell:
+        power_on(cell)
+        move = cell.send(c.MoveJ(joints_deg=(0.0, 0.0, 20.0, 0.0, 30.0, 0.0),
+                                 speed_percent=20.0))
+        bad: list[str] = []
+
+        def reader() -> None:
+            last = 0
+            for _ in range(2000):
+                st = cell.status()
+                if st.seq < last or len(st.joints_deg) != 6:
+                    bad.append(f"seq {st.seq} after {last}")
+                last = st.seq
+
+        threads = [threading.Thread(target=reader) for _ in range(3)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+        expect(cell.wait(move, 60.0), ReplyKind.DONE)
+    assert not bad, bad[:5]

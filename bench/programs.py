@@ -132,11 +132,13 @@ def bench_paper_experiment_fast() -> dict[str, object]:
     import tempfile
     from pathlib import Path
 
+    from er50hmi.app import CellChoice, plan_cell
     from er50hmi.paths import example_programs_dir
     from er50hmi.report.run import run_program
 
     with tempfile.TemporaryDirectory() as tmp:
-        res = run_program(str(example_programs_dir() / "paper_experiment.txt"), fast=True,
+        plan = plan_cell(CellChoice(cell_dir=tmp))  # an empty cell folder: the robot file's tool
+        res = run_program(str(example_programs_dir() / "paper_experiment.txt"), plan, fast=True,
                           report_md=str(Path(tmp) / "report.md"), out=io.StringIO())
     worst = max((p.error_mm for p in res.report.points), default=float("nan")) \
         if res.report else float("nan")

@@ -399,7 +399,8 @@ def _cmd_check(args: argparse.Namespace, robot: Robot) -> int:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from er50hmi.cellfolder import CellFolder
+    from er50hmi.app import CellChoice, plan_cell
+    from er50hmi.kinematics import RobotFileError
     from er50hmi.program.cli_files import locate_program
     from er50hmi.program.files import ProgramFileError
     from er50hmi.report.run import run_program
@@ -409,10 +410,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
     except ProgramFileError as exc:
         print(f"er50hmi run: {exc}", file=sys.stderr)
         return 1
-    return run_program(str(path), fast=args.fast, record=args.record,
-                       report_md=args.report, plot_png=args.plot,
-                       robot_file=args.robot, period_s=args.period_ms / 1000.0,
-                       cell_folder=CellFolder(args.cell_dir)).exit_code
+    try:
+        plan = plan_cell(CellChoice(robot_file=args.robot, cell_dir=args.cell_dir,
+                                    period_s=args.period_ms / 1000.0))
+    except (RobotFileError, ValueError) as exc:
+        print(f"er50hmi run: {exc}; nothing was moved", file=sys.stderr)
+        return 1
+    return run_program(str(path), plan, fast=args.fast, record=args.record,
+                       report_md=args.report, plot_png=args.plot).exit_code
 
 
 def _demo(parser: argparse.ArgumentParser, robot: Robot) -> int:

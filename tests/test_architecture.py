@@ -44,3 +44,22 @@ def test_core_packages_import_without_qt() -> None:
     res = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True,
                          text=True, env=env)
     assert res.returncode == 0 and res.stdout.strip().endswith("ok"), res.stderr
+
+
+CLIENT_MODULES = ("cell", "commands", "status", "guards", "samples", "stopword", "shm")
+
+
+def test_what_the_gui_imports_pulls_in_neither_the_worker_nor_the_fieldbus() -> None:
+    """The client side of the core (what the HMI imports) loads the motion side only
+    when a cell starts, so the "GUI never imports the fieldbus" contract can hold."""
+    code = (
+        "import importlib, sys\n"
+        f"for m in {CLIENT_MODULES!r}:\n"
+        "    importlib.import_module('er50hmi.motion.' + m)\n"
+        "bad = sorted(n for n in sys.modules if n.startswith(('er50hmi.fieldbus',"
+        " 'er50hmi.motion.worker', 'er50hmi.motion.process')))\n"
+        "print('loaded:', bad)\n"
+    )
+    res = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.strip() == "loaded: []", res.stdout

@@ -22,9 +22,9 @@ Typical use::
 from __future__ import annotations
 
 import contextlib
+import importlib
 import multiprocessing as mp
 import queue
-import sys
 import threading
 import time
 from collections import OrderedDict, deque
@@ -70,6 +70,12 @@ class CellConfig:
     frame: str = ""
 
 
+def _motion_side() -> Any:
+    """The motion side (worker, bus, motion process), loaded only when a cell starts:
+    by name, so that importing the client does not import the worker or the fieldbus."""
+    return importlib.import_module("er50hmi.motion.process")
+
+
 class ControllerLost(RuntimeError):
     pass
 
@@ -111,108 +117,6 @@ class _ThreadPort(_QueuePort):
         self.latest = status  # one reference swap: readers see old or new, never torn
 
 
-class _ProcessPort(_QueuePort):
-    def __init__(self, commands: Any, outbox: Any, shm_name: str) -> None:
-        from er50hmi.motion.shm import SnapshotWriter
-
-        self.commands = commands
-        self.outbox = outbox
-        self.writer = SnapshotWriter(shm_name, STATUS_CAPACITY)
-
-    def publish(self, status: Status) -> None:
-        self.writer.publish_obj(status)
-
-
-def _build_worker(cfg: CellConfig, port: Any, realtime: tuple[bool, str],
-                  heartbeat: bool, samples: Any = None, stops: Any = None) -> Any:
-    from er50hmi.fieldbus.simcell import SimulatedBus
-    from er50hmi.kinematics import load_robot
-    from er50hmi.motion.worker import MotionWorker, WorkerConfig
-
-    robot = load_robot(cfg.robot_file)
-    if cfg.bus != "sim":
-        raise ValueError(f"unknown bus {cfg.bus!r}: only 'sim' is available")
-    bus = SimulatedBus(robot, cfg.initial_joints_deg)
-    publish_every = 2 if cfg.sim_time is False else 5
-    if heartbeat:
-        publish_every = max(1, round(0.01 / cfg.period_s))
-    # In the motion process with real-time scheduling: spin the last 10 % of the
-    # period (at most 150 µs) instead of trusting the wake-up latency.
-    spin = min(SPIN_MAX_S, 0.1 * cfg.period_s) if (heartbeat and realtime[0]) else 0.0
-    wcfg = WorkerConfig(period_s=cfg.period_s, sim_time=cfg.sim_time,
-                        publish_every=publish_every, heartbeat=heartbeat,
-                        heartbeat_timeout_s=cfg.heartbeat_timeout_s,
-                        realtime=realtime, mode=cfg.mode, spin_s=spin)
-    if samples is None:
-        from er50hmi.motion.samples import SampleRing, capacity_for
-
-        samples = SampleRing(capacity_for(cfg.period_s, cfg.samples_history_s))
-    worker = MotionWorker(robot, bus, port, wcfg, samples, stops)
-    problems = worker.frames.load(cfg.frames, cfg.tool, cfg.frame)
-    if problems:
-        raise ValueError("cell frames: " + "; ".join(problems))
-    return worker
-
-
-def motion_process_main(cfg: CellConfig, commands: Any, outbox: Any, shm_name: str,
-                        ready: Any) -> None:
-    """Entry point of the motion process (spawned)."""
-    import signal
-
-    from er50hmi.motion import rt
-
-    # Ctrl-C in the terminal reaches the whole process group: the client decides
-    # (it sends Shutdown); a dead client is caught by the heartbeat.
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    realtime = (False, "real-time scheduling not requested")
-    if cfg.realtime:
-        granted, message = rt.request_realtime(50)
-        locked, lock_msg = rt.lock_memory()
-        rt.set_timer_slack(1)
-        realtime = (granted, message + ("" if locked else f"; {lock_msg}"))
-    # Python switches threads every 5 ms by default; the queue feeder thread
-    # must never hold the interpreter that long against the cycle.
-    sys.setswitchinterval(0.0002)
-    from er50hmi.motion.samples import SharedSampleRing, capacity_for
-    from er50hmi.motion.stopword import StopWatch
-
-    try:
-        port = _ProcessPort(commands, outbox, shm_name)
-    except Exception as exc:
-        _startup_failed(outbox, exc)
-        return
-    samples = stops = None
-    try:
-        samples = SharedSampleRing(shm_name + "-samples",
-                                   capacity_for(cfg.period_s, cfg.samples_history_s))
-        stops = StopWatch.attach(shm_name + "-stop")
-        worker = _build_worker(cfg, port, realtime, heartbeat=True, samples=samples,
-                               stops=stops)
-    except Exception as exc:  # the reason goes to the client, which raises it from start()
-        _startup_failed(outbox, exc)
-        worker = None
-    try:
-        if worker is not None:
-            worker.start()
-            ready.set()
-            worker.join()
-    finally:
-        if stops is not None:
-            stops.close()
-        if samples is not None:
-            samples.close()
-        port.writer.close()
-        port.writer.unlink()
-        outbox.close()
-        outbox.join_thread()
-
-
-def _startup_failed(outbox: Any, exc: BaseException) -> None:
-    outbox.put(Event(0.0, Severity.ERROR, EventCode.STARTUP_FAILED,
-                     f"{exc}" if str(exc) else type(exc).__name__))
-
-
-# ---- client ------------------------------------------------------------------------------
 class Cell:
     """A robot cell: the motion worker on a bus, seen through the three channels."""
 
@@ -269,7 +173,7 @@ class Cell:
             self._port = _ThreadPort()
             self._stopword: Any = StopWord()
             try:
-                self.worker = _build_worker(
+                self.worker = _motion_side().build_worker(
                     self.config, self._port, (False, "thread transport (no real-time "
                                                      "scheduling)"),
                     heartbeat=False, stops=StopWatch(self._stopword.buf))
@@ -291,7 +195,8 @@ class Cell:
             self._shm_name = f"er50-{uuid.uuid4().hex[:12]}"
             self._stopword = SharedStopWord(self._shm_name + "-stop")
             ready = ctx.Event()
-            self._proc = ctx.Process(target=motion_process_main, name="er50-motion",
+            self._proc = ctx.Process(target=_motion_side().motion_process_main,
+                                     name="er50-motion",
                                      args=(self.config, self._commands, self._outbox,
                                            self._shm_name, ready), daemon=True)
             self._proc.start()

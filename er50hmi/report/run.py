@@ -20,17 +20,18 @@ import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, TextIO
+from typing import TYPE_CHECKING, TextIO
 
-from er50hmi.cellfolder import CellFolder
 from er50hmi.motion import commands as mc
-from er50hmi.motion.cell import Cell
 from er50hmi.motion.status import ReplyKind
 from er50hmi.program.compiler import MAX_PROGRAM_BYTES, compile_program, program_size_message
 from er50hmi.program.diagnostics import Severity, plural
 from er50hmi.program.executor import Executor, RunState
 from er50hmi.program.files import ProgramFileError, decode_program
 from er50hmi.report.accuracy import Report, analyse, load_recording, plot_path, render_markdown
+
+if TYPE_CHECKING:
+    from er50hmi.app import CellPlan
 
 SETTLE_S = 0.3
 
@@ -44,12 +45,11 @@ class RunResult:
     message: str
 
 
-def run_program(path: str, *, fast: bool = False, record: str | None = None,
+def run_program(path: str, plan: CellPlan, *, fast: bool = False, record: str | None = None,
                 report_md: str | None = None, plot_png: str | None = None,
-                robot_file: str | None = None, period_s: float = 0.002,
-                out: TextIO | None = None, cell_folder: CellFolder | None = None) -> RunResult:
-    """Run the program at ``path``; ``cell_folder``: the cell folder whose tools and user frames
-    the compiler and the Cell use (None: the robot file's tool only)."""
+                out: TextIO | None = None) -> RunResult:
+    """Run the program at ``path`` on the cell ``plan`` (from ``er50hmi.app.plan_cell``:
+    the robot, the cell folder's tools and frames, the cycle period)."""
     stream = out if out is not None else sys.stdout
     t_wall = time.perf_counter()
 
@@ -74,21 +74,10 @@ def run_program(path: str, *, fast: bool = False, record: str | None = None,
     if problem is not None:
         fail(f"er50hmi run: {problem}; nothing was moved")
         return RunResult(2, 0.0, 0.0, None, "bad output path")
-    from er50hmi.kinematics import RobotFileError, load_robot
-
-    try:
-        robot = load_robot(robot_file)
-    except RobotFileError as exc:
-        fail(f"er50hmi run: {exc}; nothing was moved")
-        return RunResult(1, 0.0, 0.0, None, "bad robot file")
-    cell_kwargs: dict[str, Any] = {}
-    tools: dict[str, tuple[float, ...]] = {}
-    if cell_folder is not None:
-        loaded = cell_folder.load_frames(robot)
-        for problem in loaded.problems:
-            fail(f"er50hmi run: warning: {problem}")
-        cell_kwargs, tools = loaded.cell_kwargs(), dict(loaded.tools)
-    result = compile_program(text, file=path, robot=robot, tools=tools)
+    robot = plan.robot
+    for problem in plan.problems:
+        fail(f"er50hmi run: warning: {problem}")
+    result = compile_program(text, file=path, robot=robot, tools=dict(plan.tools))
     for d in result.diagnostics:
         if d.severity is Severity.ERROR or d.severity is Severity.WARNING:
             say(d.render())
@@ -106,8 +95,7 @@ def run_program(path: str, *, fast: bool = False, record: str | None = None,
     say(f"running {path} on the simulated cell ({'simulated time' if fast else 'real time'}, "
         f"{plural(len(program.steps), 'statement')})")
     code, message, robot_s = 0, "", 0.0
-    with Cell(transport="thread", sim_time=fast, mode=mc.OperatingMode.AUTOMATIC,
-              robot_file=robot_file, period_s=period_s, **cell_kwargs) as cell:
+    with plan.cell(transport="thread", sim_time=fast, mode=mc.OperatingMode.AUTOMATIC) as cell:
         r = cell.call(mc.Power(on=True), 10.0)
         if r.kind is not ReplyKind.DONE:
             fail(f"er50hmi run: power on failed: {r.reason}")

@@ -29,5 +29,5 @@ def test_bad_choices_are_named(tmp_path: Path) -> None:
         plan_cell(CellChoice(bus="soem"))
     bad = tmp_path / "robot.toml"
     bad.write_text("nonsense = [", encoding="utf-8")
-    with pytest.raises(RobotFileError, match="robot.toml"):
+    with pytest.raises(RobotFileError, match=r"robot\.toml"):
         plan_cell(CellChoice(robot_file=str(bad)))

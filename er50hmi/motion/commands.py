@@ -521,6 +521,26 @@ class JogCartesian(Command):
 
 
 @dataclass(frozen=True)
+class JogJointStep(Command):
+    """Incremental jog: one step of one axis (deg; 0.01, 0.1, 1 or 10) at the speed
+    mode's joint speed; hold-to-run in MANUAL (a release pauses it on its way)."""
+
+    axis: int = spec(AXIS)
+    direction: int = spec(DIRECTION)
+    step_deg: float = spec(Real(0.01, 10.0, "deg"))
+
+
+@dataclass(frozen=True)
+class JogCartesianStep(Command):
+    """Incremental jog: one step along (mm) or about (deg) an axis of the selected frame
+    through the TCP (0.01, 0.1, 1 or 10), at the speed mode's Cartesian speed."""
+
+    axis: CartesianAxis = spec(CARTESIAN_AXIS)  # noqa: RUF009 - spec() is dataclasses.field
+    direction: int = spec(DIRECTION)
+    step: float = spec(Real(0.01, 10.0, "mm or deg"))
+
+
+@dataclass(frozen=True)
 class JogStop(Command):
     """Release of a jog button: ramps the jog to a stop."""
 

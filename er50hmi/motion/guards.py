@@ -33,6 +33,12 @@ def _no(reason: str) -> Verdict:
     return Verdict(False, reason)
 
 
+# A joint this close to a range limit counts as at the limit (no jog toward it).
+AT_LIMIT_DEG = 0.05
+# The incremental jog steps an operator can choose (mm or deg).
+JOG_STEPS = (0.01, 0.1, 1.0, 10.0)
+
+
 def _unreachable(s: Status) -> Verdict | None:
     """The controller cannot be told anything reliably (only the E-stop is sent anyway)."""
     if s.controller_lost:
@@ -89,6 +95,9 @@ def can_reset(s: Status) -> Verdict:
     bad = _unreachable(s)
     if bad is not None:
         return bad
+    if s.braking:
+        return _no("the robot is still braking: reset when it stands still and the drives "
+                   "are off")
     if (s.group_state is GroupState.ERROR_STOP or s.estop_latched
             or any(s.drive_errors)):
         return OK
@@ -130,18 +139,59 @@ def _can_start_jog(s: Status) -> Verdict:
     return OK
 
 
-def can_jog(s: Status, axis: int) -> Verdict:
-    """Joint jog of axis 1..6."""
+def _at_limit(s: Status, axis: int, direction: int) -> Verdict | None:
+    """Refused: a jog of ``axis`` toward the range limit it already stands at."""
+    if direction not in (1, -1) or len(s.joint_max_deg) < axis:
+        return None
+    q = s.cmd_joints_deg[axis - 1]
+    hi, lo = s.joint_max_deg[axis - 1], s.joint_min_deg[axis - 1]
+    if direction > 0 and q >= hi - AT_LIMIT_DEG:
+        return _no(f"J{axis} is at its range limit {hi:g} deg: jog it the other way")
+    if direction < 0 and q <= lo + AT_LIMIT_DEG:
+        return _no(f"J{axis} is at its range limit {lo:g} deg: jog it the other way")
+    return None
+
+
+def can_jog(s: Status, axis: int, direction: int = 0) -> Verdict:
+    """Joint jog of axis 1..6 (``direction`` +1 / -1: refused toward a limit reached)."""
     if not 1 <= axis <= 6:
         return _no(f"no axis {axis}: axes are 1 to 6")
-    return _can_start_jog(s)
+    v = _can_start_jog(s)
+    if not v:
+        return v
+    limit = _at_limit(s, axis, direction)
+    return limit if limit is not None else OK
 
 
 def can_jog_cartesian(s: Status, axis: CartesianAxis) -> Verdict:
-    """Cartesian jog along / about ``axis`` of the selected frame."""
+    """Cartesian jog along / about ``axis`` of the selected frame; refused at a
+    singularity, naming the way out."""
     if not isinstance(axis, CartesianAxis):
         return _no(f"no Cartesian axis {axis!r}: use X, Y, Z, A, B or C")
-    return _can_start_jog(s)
+    v = _can_start_jog(s)
+    if not v:
+        return v
+    if s.cartesian_jog_refusal:
+        return _no(s.cartesian_jog_refusal)
+    return OK
+
+
+def can_jog_step(s: Status, axis: int | CartesianAxis, direction: int, step: float) -> Verdict:
+    """One incremental jog step (joint axis 1..6 in deg, or a Cartesian axis in mm / deg
+    of the selected frame): as a jog, and the step must keep the joint in its range."""
+    if step not in JOG_STEPS:
+        return _no(f"jog step {step:g} is not one of {', '.join(f'{x:g}' for x in JOG_STEPS)}")
+    if isinstance(axis, CartesianAxis):
+        return can_jog_cartesian(s, axis)
+    v = can_jog(s, axis, direction)
+    if not v:
+        return v
+    q = s.cmd_joints_deg[axis - 1] + direction * step
+    hi, lo = s.joint_max_deg[axis - 1], s.joint_min_deg[axis - 1]
+    if q > hi or q < lo:
+        return _no(f"a {step:g} deg step would take J{axis} past its range limit "
+                   f"{hi if direction > 0 else lo:g} deg")
+    return OK
 
 
 def can_move(s: Status) -> Verdict:
@@ -162,6 +212,8 @@ def can_home(s: Status) -> Verdict:
         return bad
     if s.group_state is not GroupState.STANDBY:
         return _no(f"homing needs the group at standstill (it is {s.group_state.value})")
+    if s.queued or s.active_command:
+        return _no("homing needs the group at standstill with no motion queued")
     return OK
 
 

@@ -81,9 +81,6 @@ class CommandHandlers:
         v = guards.can_reset(self._status_now())
         if not v:
             return self._reject(cmd, v)
-        if self.brake is not None or self.disable_at is not None:
-            return self._reject(cmd, "the robot is still braking: reset when it stands still "
-                                     "and the drives are off")
         self._reply(cmd, ReplyKind.ACCEPTED)
         self.reset_op = ResetOp(cmd.id, self.t + RESET_TIMEOUT_S)
         self.drives.fault_reset = True
@@ -171,20 +168,38 @@ class CommandHandlers:
         return jogs.direction_refusal(direction) or self._needs_lease()
 
     def _on_JogJoint(self, cmd: c.JogJoint) -> None:
-        why = self._jog_refusal(guards.can_jog(self._status_now(), cmd.axis), cmd.direction)
-        motion = why or jogs.joint_jog(self._jog_setup(), cmd)
-        if isinstance(motion, str):
-            return self._reject(cmd, motion)
-        self._start_continuous(cmd, motion, jog_axis=cmd.axis - 1)
+        v = guards.can_jog(self._status_now(), cmd.axis, cmd.direction)
+        why = self._jog_refusal(v, cmd.direction)
+        if why:
+            return self._reject(cmd, why)
+        self._start_continuous(cmd, jogs.joint_jog(self._jog_setup(), cmd),
+                               jog_axis=cmd.axis - 1)
 
     def _on_JogCartesian(self, cmd: c.JogCartesian) -> None:
         why = self._jog_refusal(guards.can_jog_cartesian(self._status_now(), cmd.axis),
                                 cmd.direction)
-        motion = why or jogs.cartesian_jog(self._jog_setup(), cmd, self.frames.jog_rotation(),
-                                           self.frames.jog_in_tool)
-        if isinstance(motion, str):
-            return self._reject(cmd, motion)
-        self._start_continuous(cmd, motion)
+        if why:
+            return self._reject(cmd, why)
+        self._start_continuous(cmd, jogs.cartesian_jog(
+            self._jog_setup(), cmd, self.frames.jog_rotation(), self.frames.jog_in_tool))
+
+    def _on_JogJointStep(self, cmd: c.JogJointStep) -> None:
+        step = float(cmd.step_deg)
+        why = self._jog_refusal(guards.can_jog_step(self._status_now(), cmd.axis,
+                                                    cmd.direction, step), cmd.direction)
+        if why:
+            return self._reject(cmd, why)
+        self.plans.submit(jogs.joint_step(self._jog_setup(), cmd))
+
+    def _on_JogCartesianStep(self, cmd: c.JogCartesianStep) -> None:
+        step = float(cmd.step)
+        why = self._jog_refusal(guards.can_jog_step(self._status_now(), cmd.axis,
+                                                    cmd.direction, step), cmd.direction)
+        if why:
+            return self._reject(cmd, why)
+        self.plans.submit(jogs.cartesian_step(self._jog_setup(), cmd,
+                                              self.frames.jog_rotation(),
+                                              self.frames.jog_in_tool))
 
     def _start_continuous(self, cmd: c.Command, motion: Motion, jog_axis: int | None = None
                           ) -> None:
@@ -204,9 +219,6 @@ class CommandHandlers:
         v = guards.can_home(s) if home else guards.can_move(s)
         if not v:
             return self._reject(cmd, v)
-        if home and self._moving_or_queued():
-            return self._reject(cmd, "homing needs the group at standstill with no motion "
-                                     "queued")
         lease = self._needs_lease()
         if lease:
             return self._reject(cmd, lease)

@@ -1,10 +1,11 @@
 """Jog setup: from a jog command and the robot's state to a jog motion, or the reason not.
 
-Owns the refusals that depend on where the robot is (a joint at its range
-limit, a Cartesian jog started at a singularity, with the way out) and the
-jog speeds (the Slow / Middle / High table, capped in MANUAL). Whether a jog
-may run at all in the current state (power, mode, lease) is the guards' and
-the worker's business; the per-cycle motion is in ``motions``.
+Owns the jog speeds (the Slow / Middle / High table, capped in MANUAL), what
+makes a Cartesian jog impossible where the robot stands (a singularity, with
+the way out: the status carries it, the guards refuse with it) and the targets
+of incremental jog steps. Whether a jog may run at all (power, mode, a limit
+reached, the lease) is the guards' and the worker's business; the per-cycle
+motion is in ``motions``.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from er50hmi.kinematics.orientation import axis_angle_rows
 from er50hmi.kinematics.robot import Robot
 from er50hmi.motion import commands as c
 from er50hmi.motion.motions import CartesianJogMotion, JointJogMotion
@@ -21,8 +23,6 @@ from er50hmi.motion.speeds import SPEED_MODES
 
 Joints = tuple[float, ...]
 
-# A joint this close to a range limit counts as at the limit (no jog toward it).
-AT_LIMIT_DEG = 0.05
 # A Cartesian jog may not start closer to a singularity than this multiple of
 # its stop threshold: it would stop again at once.
 SINGULAR_START_FACTOR = 2.0
@@ -47,14 +47,10 @@ def direction_refusal(direction: int) -> str:
     return ""
 
 
-def joint_jog(s: JogSetup, cmd: c.JogJoint) -> JointJogMotion | str:
+def joint_jog(s: JogSetup, cmd: c.JogJoint) -> JointJogMotion:
+    """The jog (the guards refused a jog toward a limit already reached)."""
     i = cmd.axis - 1
     model = s.robot.model
-    lo, hi = model.min_deg[i], model.max_deg[i]
-    q = s.cmd_q[i]
-    if ((cmd.direction > 0 and q >= hi - AT_LIMIT_DEG)
-            or (cmd.direction < 0 and q <= lo + AT_LIMIT_DEG)):
-        return f"J{cmd.axis} is at its range limit {hi if cmd.direction > 0 else lo:g} deg"
     speed = model.max_speed_deg_s[i] * SPEED_MODES[s.speed_mode].joint_percent / 100.0
     return JointJogMotion(cmd.id, s.robot, cmd.axis, cmd.direction, speed, s.cmd_q, s.dt_s,
                           s.manual_cap_mm_s, s.tool)
@@ -78,10 +74,8 @@ def singular_refusal(robot: Robot, q: Joints) -> str:
 
 
 def cartesian_jog(s: JogSetup, cmd: c.JogCartesian, frame_rot: list[list[float]],
-                  in_tool: bool) -> CartesianJogMotion | str:
-    why = singular_refusal(s.robot, s.cmd_q)
-    if why:
-        return why
+                  in_tool: bool) -> CartesianJogMotion:
+    """The jog (the guards refused a start at a singularity, naming the way out)."""
     jog = SPEED_MODES[s.speed_mode]
     cap = s.manual_cap_mm_s
     if cmd.axis in _ROTATIONS:
@@ -95,3 +89,33 @@ def cartesian_jog(s: JogSetup, cmd: c.JogCartesian, frame_rot: list[list[float]]
         speed = jog.linear_mm_s if cap is None else min(jog.linear_mm_s, cap)
     return CartesianJogMotion(cmd.id, s.robot, cmd.axis, cmd.direction, frame_rot, in_tool,
                               speed, s.cmd_q, s.dt_s, s.tool, cap)
+
+
+def joint_step(s: JogSetup, cmd: c.JogJointStep) -> c.MoveJ:
+    """The MoveJ of one incremental joint step (planned like any MoveJ, same id)."""
+    q = list(s.cmd_q)
+    q[cmd.axis - 1] += cmd.direction * float(cmd.step_deg)
+    return c.MoveJ(joints_deg=tuple(q), speed_percent=SPEED_MODES[s.speed_mode].joint_percent,
+                   id=cmd.id)
+
+
+def cartesian_step(s: JogSetup, cmd: c.JogCartesianStep, frame_rot: list[list[float]],
+                   in_tool: bool) -> c.MoveL:
+    """The MoveL of one incremental Cartesian step along / about an axis of the frame
+    (``frame_rot``: frame -> base; ``in_tool``: the tool's own axes) through the TCP."""
+    robot = s.robot
+    t = robot.forward(s.cmd_q, s.tool)
+    axes = np.asarray(t[:3, :3] if in_tool else frame_rot, dtype=float)
+    k = "XYZABC".index(cmd.axis.value)
+    d = axes[:, k % 3]
+    step = cmd.direction * float(cmd.step)
+    target = t.copy()
+    if k < 3:
+        target[:3, 3] += step * d
+    else:
+        target[:3, :3] = np.asarray(axis_angle_rows(d, math.radians(step))) @ t[:3, :3]
+    jog = SPEED_MODES[s.speed_mode]
+    cap = s.manual_cap_mm_s
+    linear = jog.linear_mm_s if cap is None else min(jog.linear_mm_s, cap)
+    return c.MoveL(pose=robot.matrix_to_pose(target), speed_mm_s=linear,
+                   orient_speed_deg_s=jog.angular_deg_s, id=cmd.id)

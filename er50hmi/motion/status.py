@@ -172,6 +172,10 @@ class Status:
     queued: int = 0
     last_id: int = 0                # the last command id applied
     warnings: tuple[str, ...] = ()  # limit / singularity warnings now
+    cartesian_jog_refusal: str = ""  # why a Cartesian jog cannot start here ("" = it can)
+    braking: bool = False           # an e-stop / error-stop ramp or its drive-off wait
+    joint_min_deg: tuple[float, ...] = ()   # the robot file's ranges (for the guards)
+    joint_max_deg: tuple[float, ...] = ()
     error: str = ""                 # why the group is in ErrorStop
     error_kind: ErrorKind = ErrorKind.NONE
     compensation: bool = True

@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING
 
 from er50hmi.fieldbus.cia402 import error_text
 from er50hmi.kinematics.orientation import matrix_to_pose
+from er50hmi.motion.jogs import singular_refusal
 from er50hmi.motion.status import CycleInfo, PauseReason, Status
 
 if TYPE_CHECKING:
@@ -97,6 +98,9 @@ def build_status(w: MotionWorker) -> Status:
         progress=m.progress if m is not None else 0.0,
         queued=len(w.plans), last_id=w.last_id,
         warnings=warnings_at(w, w.cmd_q), error=w.error or w.crashed,
+        cartesian_jog_refusal=singular_refusal(robot, w.cmd_q),
+        braking=w.brake is not None or w.disable_at is not None,
+        joint_min_deg=robot.model.min_deg, joint_max_deg=robot.model.max_deg,
         error_kind=w.error_kind, compensation=drives.compensation,
         recording=w.recorder.path, cycle=cycle_info(w),
     )

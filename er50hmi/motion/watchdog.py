@@ -32,7 +32,12 @@ class Watchdogs:
 
     # ---- hold-to-run lease (worker time) --------------------------------------------
     def renew_lease(self, t_s: float, duration_s: float) -> None:
-        self.lease_until_s = t_s + min(LEASE_TIMEOUT_S, max(0.0, duration_s))
+        """Renew for ``duration_s`` (at most the lease timeout); 0 ends it at once
+        (the operator let go)."""
+        if duration_s <= 0.0:
+            self.drop_lease()
+            return
+        self.lease_until_s = t_s + min(LEASE_TIMEOUT_S, duration_s)
 
     def drop_lease(self) -> None:
         self.lease_until_s = -1.0

@@ -261,9 +261,6 @@ class MotionWorker(CommandHandlers, threading.Thread):
             return self.robot.model.manual_tcp_speed_max_mm_s * MANUAL_PLAN_SHARE
         return None
 
-    def _moving_or_queued(self) -> bool:
-        return self.motion is not None or self.plans.busy
-
     # ---- the cycle ------------------------------------------------------------------
     def run(self) -> None:
         try:

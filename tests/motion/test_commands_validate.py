@@ -67,6 +67,8 @@ WELL_FORMED: list[c.Command] = [
     c.HoldToRun(), c.HoldToRun(0.0), c.HoldToRun(c.HOLD_TO_RUN_MAX_S),
     c.JogJoint(axis=6, direction=-1), c.JogJoint(axis=np.int64(1), direction=1),
     c.JogCartesian(axis=c.CartesianAxis.C, direction=1), c.JogStop(),
+    c.JogJointStep(axis=2, direction=-1, step_deg=0.01),
+    c.JogCartesianStep(axis=c.CartesianAxis.Z, direction=1, step=10.0),
     c.MoveJ(joints_deg=ZERO6), c.MoveJ(joints_deg=[10, -20, 30, 0, 45, 0], speed_percent=100),
     c.MoveJ(joints_deg=np.array([1.0, 2.0, 3.0, 4.0, 5.0, 6.0]), tag=-12),
     c.MoveJ(pose=POSE, config=("front", "up", "noflip")),

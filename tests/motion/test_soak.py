@@ -117,9 +117,9 @@ FAR = (-60.0, 20.0, 100.0, -80.0, 100.0, -100.0)
 def test_an_error_stop_from_a_drive_fault_holds_the_healthy_axes_still(
         tmp_path: Path) -> None:
     """At the default 2 ms, a drive fault (on A4, the axis seed 0 draws) at 30 % of
-    a 50 % MoveJ: from the
-    ErrorStop cycle to 0.3 s after standstill no joint's commanded speed grows by
-    more than one encoder count per cycle (judged on the Cell's sample ring)."""
+    a 50 % MoveJ: from the ErrorStop cycle to 0.3 s after standstill no joint's
+    commanded speed grows by more than one encoder count per cycle (judged on the
+    Cell's sample ring)."""
     with Cell(transport="thread", sim_time=True, mode=AUTOMATIC,
               initial_joints_deg=Q_GENERAL) as cell:
         driver = bench_soak.Soak(cell, SEED, ROBOT, {}, tmp_path)

@@ -43,7 +43,7 @@ import math
 import threading
 import time
 from collections import deque
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from enum import Enum
 from typing import Any
@@ -70,6 +70,8 @@ APPROACH_SPEED_PERCENT = 10.0
 AT_START_JOINT_DEG = 0.01
 # After a stop, Run resumes on the path only if the robot is still this close to it.
 RESUME_TOLERANCE_MM = 0.1
+# A program's tool pose and the cell's table agree within this (mm and deg).
+TOOL_POSE_TOL = 1e-6
 STEP_TIMEOUT_S = 24 * 3600.0
 # How often the executor's thread looks at the worker's status while a motion runs
 # (a reply or an event wakes it at once; this catches what comes without one).
@@ -206,6 +208,7 @@ class Executor:
         self.on_change = on_change
         self.on_step = on_step
         self.on_notice = on_notice
+        self._tool_warned: set[str] = set()  # tools whose pose differs from the cell's table
         self._lock = threading.RLock()
         self._cond = threading.Condition(self._lock)
         self._state = RunState.IDLE
@@ -516,6 +519,7 @@ class Executor:
         self._pc = 0
         self._executed = 0
         self._counters.clear()
+        self._tool_warned.clear()
         self._interrupted = None
         self._from_line = 0
 
@@ -703,10 +707,23 @@ class Executor:
         return self._motion(cmd, pc)
 
     def _ensure_tool(self, step: MoveL | MoveC) -> tuple[bool, str]:
+        """The step's tool active in the cell. The cell's tool table is the one source:
+        a tool the program was compiled with under another pose gets a warning (once
+        per run) and the table's pose is used."""
         st = self.cell.status()
+        table = next((tuple(p) for k, n, p in st.frame_poses if k == "tool" and n == step.tool),
+                     None)
+        if (table is not None and step.tool not in self._tool_warned
+                and max(abs(a - b) for a, b in zip(table, step.tool_pose, strict=True))
+                > TOOL_POSE_TOL):
+            self._tool_warned.add(step.tool)
+            with self._lock:
+                self._announce(step.line, f"warning: the program was compiled with tool "
+                               f"{step.tool!r} = {_pose_text(step.tool_pose)}, the cell's "
+                               f"tool table has {_pose_text(table)}: the table wins")
         if st.tool == step.tool:
             return True, ""
-        if step.tool not in st.tools:
+        if table is None:
             r = self.cell.call(mc.DefineFrame(name=step.tool, kind="tool",
                                               pose=tuple(step.tool_pose)), SETTING_TIMEOUT_S)
             if r.kind is not ReplyKind.DONE:
@@ -853,3 +870,7 @@ class Executor:
                 elif not self._pause_id and st.active_id == self._active_id:
                     # Our Pause came before the motion started moving: ask again.
                     self._pause_id = self.cell.send(mc.Pause())
+
+
+def _pose_text(pose: Sequence[float]) -> str:
+    return "(" + ", ".join(f"{round(float(v), 4):g}" for v in pose) + ")"

@@ -27,6 +27,7 @@ from typing import TypeVar
 
 import numpy as np
 
+from er50hmi.kinematics.orientation import axis_angle_rows
 from er50hmi.kinematics.robot import Robot
 
 # Points closer than this (mm) are coincident; a via point closer than this
@@ -77,15 +78,6 @@ Vec3 = tuple[float, float, float]
 Rot3 = list[list[float]]
 
 
-def _rodrigues(axis: Vec3, angle: float) -> Rot3:
-    x, y, z = axis
-    c, s = math.cos(angle), math.sin(angle)
-    v = 1.0 - c
-    return [[c + x * x * v, x * y * v - z * s, x * z * v + y * s],
-            [y * x * v + z * s, c + y * y * v, y * z * v - x * s],
-            [z * x * v - y * s, z * y * v + x * s, c + z * z * v]]
-
-
 def _matmul(a: Rot3, b: Rot3) -> Rot3:
     return [[a[i][0] * b[0][j] + a[i][1] * b[1][j] + a[i][2] * b[2][j] for j in range(3)]
             for i in range(3)]
@@ -124,7 +116,7 @@ class _Slerp:
     def at(self, u: float) -> Rot3:
         if self.angle == 0.0:
             return [row[:] for row in self.r0]
-        return _matmul(self.r0, _rodrigues(self.axis, u * self.angle))
+        return _matmul(self.r0, axis_angle_rows(self.axis, u * self.angle))
 
 
 def _split(t: np.ndarray | Sequence[Sequence[float]]) -> tuple[Vec3, Rot3]:

@@ -42,7 +42,6 @@ import secrets
 import shutil
 import stat
 import sys
-import time
 import unicodedata
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -50,12 +49,13 @@ from pathlib import Path
 
 from platformdirs import user_data_dir
 
+from er50hmi.atomicfile import acquire_lock, fsync_dir, lock_path, release_lock
 from er50hmi.paths import example_programs_dir
 
 if sys.platform == "win32":
-    import msvcrt
+    pass
 else:
-    import fcntl
+    pass
 
 BOM = b"\xef\xbb\xbf"
 _FORBIDDEN_CHARS = set('<>:"|?*')
@@ -85,7 +85,6 @@ _TEMP_RE = re.compile(r"\.(?P<name>.+\.[tT][xX][tT])\.[a-z0-9_]{8}\.tmp", re.DOT
 _LOCK_RE = re.compile(r"\.(?P<name>.+\.[tT][xX][tT])\.lock", re.DOTALL)
 # How long a change waits for another process's save of the same program.
 LOCK_TIMEOUT_S = 10.0
-_LOCK_POLL_S = 0.002
 
 
 class ProgramFileError(Exception):
@@ -184,20 +183,6 @@ def _read(path: Path) -> tuple[bytes, Fingerprint]:
     return data, Fingerprint.of(data, st)
 
 
-def _fsync_dir(folder: Path) -> None:
-    flags = os.O_RDONLY | getattr(os, "O_DIRECTORY", 0)
-    try:
-        fd = os.open(folder, flags)
-    except OSError:
-        return  # not supported on this platform (Windows): replace is still atomic
-    try:
-        os.fsync(fd)
-    except OSError:
-        pass
-    finally:
-        os.close(fd)
-
-
 def _shown(name: str, limit: int = 60) -> str:
     """A name as messages show it: invisible characters escaped, long names shortened."""
     out = "".join(c if c.isprintable() and not _invisible(c)
@@ -212,73 +197,11 @@ def _invisible(c: str) -> bool:
 
 # ---- advisory locks ------------------------------------------------------------------
 
-def _lock_path(folder: Path, fname: str) -> Path:
-    return folder / f".{fname}.lock"
-
-
-def _try_lock(fd: int) -> bool:
-    try:
-        if sys.platform == "win32":
-            os.lseek(fd, 0, os.SEEK_SET)
-            msvcrt.locking(fd, msvcrt.LK_NBLCK, 1)
-        else:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-    except (BlockingIOError, PermissionError):
-        return False
-    except OSError as exc:
-        # msvcrt reports a held lock as EDEADLOCK/EACCES.
-        if sys.platform == "win32" and exc.errno in (13, 36):
-            return False
-        raise
-    return True
-
-
-def _acquire(folder: Path, fname: str, timeout_s: float) -> int | None:
-    """An fd holding the lock of ``fname``, or None when another holder keeps it."""
-    path = _lock_path(folder, fname)
-    flags = os.O_RDWR | os.O_CREAT | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_CLOEXEC", 0)
-    deadline = time.monotonic() + timeout_s
-    while True:
-        fd = os.open(path, flags, 0o666)
-        try:
-            if _try_lock(fd):
-                if sys.platform == "win32":
-                    return fd   # lock files are not removed on Windows (open files cannot be)
-                # The holder before us removes the file on release: a lock on a
-                # removed file guards nothing, so only the file at the path counts.
-                try:
-                    same = os.path.samestat(os.fstat(fd), os.stat(path))
-                except FileNotFoundError:
-                    same = False
-                if same:
-                    return fd
-        except BaseException:
-            os.close(fd)
-            raise
-        os.close(fd)
-        if time.monotonic() >= deadline:
-            return None
-        time.sleep(_LOCK_POLL_S)
-
-
 def _same_lock(folder: Path, fname: str, fd: int) -> bool:
     try:
-        return os.path.samestat(os.stat(_lock_path(folder, fname)), os.fstat(fd))
+        return os.path.samestat(os.stat(lock_path(folder, fname)), os.fstat(fd))
     except OSError:
         return False
-
-
-def _release(folder: Path, fname: str, fd: int) -> None:
-    try:
-        if sys.platform == "win32":
-            os.lseek(fd, 0, os.SEEK_SET)
-            msvcrt.locking(fd, msvcrt.LK_UNLCK, 1)
-        else:
-            # Removed while still held, so whoever waits on this file retries.
-            with contextlib.suppress(OSError):
-                os.unlink(_lock_path(folder, fname))
-    finally:
-        os.close(fd)
 
 
 class ProgramStore:
@@ -363,7 +286,7 @@ class ProgramStore:
                 stale.setdefault(m.group("name"), []).append(entry)
         for fname, files in stale.items():
             try:
-                fd = _acquire(self.folder, fname, 0.0)
+                fd = acquire_lock(self.folder, fname, 0.0)
             except OSError:
                 continue   # read-only folder, or a lock name that is not a file
             if fd is None:
@@ -374,7 +297,7 @@ class ProgramStore:
                         with contextlib.suppress(OSError):
                             os.unlink(self.folder / entry)
             finally:
-                _release(self.folder, fname, fd)
+                release_lock(self.folder, fname, fd)
 
     # ---- names -----------------------------------------------------------------------
     def normalize(self, name: str) -> str:
@@ -486,7 +409,7 @@ class ProgramStore:
                 if any(_same_lock(self.folder, fname, fd) for _, fd in held):
                     continue
                 try:
-                    fd = _acquire(self.folder, fname, timeout_s)
+                    fd = acquire_lock(self.folder, fname, timeout_s)
                 except OSError as exc:
                     raise ProgramFileError(f"cannot lock {fname} for saving: "
                                            f"{exc.strerror or exc}", fname) from None
@@ -499,7 +422,7 @@ class ProgramStore:
             yield
         finally:
             for fname, fd in reversed(held):
-                _release(self.folder, fname, fd)
+                release_lock(self.folder, fname, fd)
 
     # ---- operations ------------------------------------------------------------------
     def new(self, name: str, text: str = "") -> OpenedProgram:
@@ -616,7 +539,7 @@ class ProgramStore:
             except OSError as exc:
                 raise ProgramFileError(f"cannot rename {src_name} to {dst_name}: "
                                        f"{exc.strerror or exc}", src_name) from None
-            _fsync_dir(self.folder)
+            fsync_dir(self.folder)
         if src_name in self._open:
             self._open[dst_name] = self._open.pop(src_name)
         return dst_name
@@ -646,7 +569,7 @@ class ProgramStore:
             except OSError as exc:
                 raise ProgramFileError(f"cannot delete {fname}: {exc.strerror or exc}",
                                        fname) from None
-            _fsync_dir(self.folder)
+            fsync_dir(self.folder)
         self._open.pop(fname, None)
 
     # ---- writing ---------------------------------------------------------------------
@@ -714,7 +637,7 @@ class ProgramStore:
                 if tmp is not None:
                     os.unlink(tmp)
             tmp = None
-            _fsync_dir(self.folder)
+            fsync_dir(self.folder)
             return fp
         except ProgramFileError:
             raise

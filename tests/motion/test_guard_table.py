@@ -73,7 +73,9 @@ CASES: list[tuple[str, tuple[float, ...], c.OperatingMode, Callable[[Cell], None
 def test_the_guard_says_what_the_worker_answers(what: str, joints: tuple[float, ...],
                                                 mode: c.OperatingMode, setup: Any, make: Any,
                                                 guard: Any, says: str) -> None:
-    with Cell(transport="thread", sim_time=True, mode=mode, initial_joints_deg=joints) as cell:
+    # A jog lives on the lease, renewed in real time: that case runs on real time.
+    sim = setup is not _jogging
+    with Cell(transport="thread", sim_time=sim, mode=mode, initial_joints_deg=joints) as cell:
         power_on(cell)
         with cell.held():
             if setup is not None:

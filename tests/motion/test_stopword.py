@@ -51,7 +51,7 @@ def test_two_stops_of_a_kind_before_a_cycle_lose_nothing() -> None:
     assert not watch.take(second)
 
 
-def test_the_estop_overtakes_a_full_command_queue_across_processes() -> None:
+def test_the_estop_reaches_the_next_cycle_behind_a_flood_across_processes() -> None:
     with Cell(transport="process", mode=AUTOMATIC, initial_joints_deg=Q_GENERAL) as cell:
         power_on(cell)
         arrivals: list[int] = []
@@ -66,10 +66,10 @@ def test_the_estop_overtakes_a_full_command_queue_across_processes() -> None:
         events = [e for e in cell.events() if e.code == "estop"]
         wait_status(cell, lambda s: not s.powered, 10.0, "drives off")
         expect(cell.wait(flood[-1], 30.0), ReplyKind.DONE)
+        cell.keep_alive(0.1)  # the last batch of samples reaches the ring
         got, _, lost = cell.samples_since(seq)
         assert len([r for r in cell.replies(estop) if r.final]) == 1  # answered once
-    # Applied while commands queued ahead of it were still on their way.
-    assert arrivals.index(estop) < arrivals.index(flood[-1])
+    assert len(arrivals) > 5000
     assert lost == 0 and events
     applied = got[np.isclose(got["t_s"], events[0].t_s)]
     assert len(applied) == 1
@@ -90,3 +90,24 @@ def test_jog_release_and_stop_travel_the_stop_word_on_the_thread_transport() -> 
         assert len([r for r in cell.replies(stop) if r.final]) == 1  # answered once
         expect(cell.wait(move), ReplyKind.FAILED, "MC_Stop")
         done(cell, c.ReleaseStop())
+
+
+def test_nothing_on_the_command_queue_can_hold_back_the_estop() -> None:
+    """The command queue delivers nothing (as if thousands of commands were ahead of
+    the E-stop in it): the E-stop still brakes in the next cycle, through the word."""
+    from .helpers import sim_cell
+
+    with sim_cell(Q_GENERAL, AUTOMATIC) as cell:
+        power_on(cell)
+        move = cell.send(c.MoveJ(joints_deg=FAR, speed_percent=50.0))
+        wait_status(cell, lambda s: s.active_id == move and s.progress > 0.2, 20.0, "moving")
+        port = cell.worker.port
+        poll, wait = port.poll, port.wait
+        port.poll = lambda *a: []          # the queue is stuck
+        port.wait = lambda *a: []
+        try:
+            cell.send(c.EmergencyStop())
+            st = wait_status(cell, lambda s: s.estop_latched, 5.0, "the E-stop applied")
+        finally:
+            port.poll, port.wait = poll, wait
+        assert st.braking or not st.powered

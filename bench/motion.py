@@ -51,8 +51,32 @@ cycle of the window, and the last status of the window gives:
   end in this (bench) process, median of repetitions; the line is 300 mm, the
   arc a quarter circle of 500 mm radius (785 mm).
 
+Client-side latencies (issue #8 §8, ``bench/_client.py``): after the windows,
+without the busy GUI, on the process transport with SCHED_FIFO requested, a 2 ms
+cell in AUTOMATIC (then MANUAL) and a 1 ms cell; latencies are judged on the
+per-cycle samples' ``mono_s`` (the client's ``time.monotonic()`` clock):
+
+- ``core_estop_latency_ms_{median,p99,max,n}``: ``send(EmergencyStop())`` during a
+  J1 MoveJ of 180 deg at 100 % in cruise (progress > 0.3) to the first sample whose
+  commanded joint speed (fastest joint, consecutive ``cmd_q_deg`` / period) is
+  below 0.99 x the cruise speed; Reset and power on between repetitions (20,
+  --quick 5). Target p99 <= one period + 3 ms (5 ms at 2 ms).
+- ``lease_stop_latency_ms_{median,max}``: MANUAL J1 joint jog (Middle), the caller
+  stops calling after one last ``renew_lease()``, to the first braking sample;
+  10 repetitions (--quick 3), alternating direction. Target max <= 150 ms.
+- ``command_accept_latency_ms_{median,p99}``: ``send`` of a 300 mm MoveL (from
+  ``START_JOINTS_DEG``, alternately +Y and back) to its ACCEPTED reply
+  (``wait_accepted``); 30 repetitions (--quick 10). Targets median <= 25 ms,
+  p99 <= 50 ms.
+- ``samples_since_us_median``: one ``samples_since`` call of a reader polling every
+  33 ms on a 1 ms cell (about 33 new records a call), 200 calls (--quick 50).
+- ``client_status_read_us_median``: one ``status()`` call, 2000 back to back
+  (--quick 500); ``client_status_read_fresh_us_median`` for calls meeting a new
+  snapshot.
+
 Targets (``targets_ok``): with SCHED_FIFO granted, p99 <= 200 µs and no
-overrun at 2 ms; p99 <= 200 µs and overruns <= 0.1 % at 1 ms.
+overrun at 2 ms; p99 <= 200 µs and overruns <= 0.1 % at 1 ms. ``targets_missed``
+also holds the client latencies' targets above.
 """
 
 from __future__ import annotations
@@ -78,6 +102,7 @@ try:
 except ImportError:  # not installed: run from the checkout
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from _client import client_latencies
 from _targets import finish, missed_targets
 
 # Keep the module level light: the motion process is spawned and imports this
@@ -92,6 +117,12 @@ IN_FLIGHT = 2
 POLL_S = 0.02
 TARGET_P99_US = 200.0
 TARGET_OVERRUN_PCT_1MS = 0.1
+# Issue #8 §8: the client-side latencies on the process transport at 2 ms.
+CORE_PERIOD_S = 0.002
+TARGET_ESTOP_P99_MS = CORE_PERIOD_S * 1e3 + 3.0  # one period + 3 ms
+TARGET_LEASE_MAX_MS = 150.0
+TARGET_ACCEPT_MEDIAN_MS = 25.0
+TARGET_ACCEPT_P99_MS = 50.0
 GUI_SCRIPT = Path(__file__).resolve().parent / "_busy_gui.py"
 
 # Everything started here, for the cleanup on any exit path.
@@ -549,6 +580,7 @@ def run(quick: bool, window_s: float | None = None) -> dict[str, Any]:
     for period in (0.002, 0.001):
         for realtime in (True, False):
             out.update(run_window(period, realtime, window))
+    out.update(client_latencies(quick, _CELLS, START_JOINTS_DEG))
     for p in (2, 1):
         for mode in ("fifo", "nofifo"):
             key = f"p{p}ms_{mode}_worker_cpu_share_pct"
@@ -562,6 +594,10 @@ def run(quick: bool, window_s: float | None = None) -> dict[str, Any]:
         "target_lateness_p99_us": TARGET_P99_US,
         "target_overruns_p2ms": 0,
         "target_overrun_pct_p1ms": TARGET_OVERRUN_PCT_1MS,
+        "target_core_estop_latency_ms_p99": TARGET_ESTOP_P99_MS,
+        "target_lease_stop_latency_ms_max": TARGET_LEASE_MAX_MS,
+        "target_command_accept_latency_ms_median": TARGET_ACCEPT_MEDIAN_MS,
+        "target_command_accept_latency_ms_p99": TARGET_ACCEPT_P99_MS,
         "p2ms_target_ok": ok2,
         "p1ms_target_ok": ok1,
         "targets_ok": ok2 and ok1,
@@ -604,19 +640,35 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def missed(out: dict[str, Any]) -> list[str]:
-    """The missed targets, by key (real-time scheduling must be granted to judge them)."""
-    checks = []
+    """The missed targets, by key. The cycle targets are judged only with real-time
+    scheduling granted (else that is the one finding); the client latencies always,
+    and a latency that could not be measured at all is a miss."""
+    checks: list[tuple[str, float, str, float]] = []
+    found: list[str] = []
+    granted = True
     for p in (2, 1):
         if not out.get(f"p{p}ms_fifo_granted"):
-            return [f"p{p}ms_fifo_granted = false (SCHED_FIFO not granted: run as root "
-                    "or with CAP_SYS_NICE to judge the cycle targets)"]
-        checks.append((f"p{p}ms_fifo_lateness_p99_us", out[f"p{p}ms_fifo_lateness_p99_us"],
-                       "<=", TARGET_P99_US))
-    checks.append(("p2ms_fifo_overruns", out["p2ms_fifo_overruns"], "<=", 0))
-    checks.append(("p1ms_fifo_overrun_pct", out["p1ms_fifo_overrun_pct"] or 0.0, "<=",
-                   TARGET_OVERRUN_PCT_1MS))
-    return missed_targets(checks)
-
+            found.append(f"p{p}ms_fifo_granted = false (SCHED_FIFO not granted: run as root "
+                         "or with CAP_SYS_NICE to judge the cycle targets)")
+            granted = False
+            break
+    if granted:
+        for p in (2, 1):
+            checks.append((f"p{p}ms_fifo_lateness_p99_us",
+                           out[f"p{p}ms_fifo_lateness_p99_us"], "<=", TARGET_P99_US))
+        checks.append(("p2ms_fifo_overruns", out["p2ms_fifo_overruns"], "<=", 0))
+        checks.append(("p1ms_fifo_overrun_pct", out["p1ms_fifo_overrun_pct"] or 0.0, "<=",
+                       TARGET_OVERRUN_PCT_1MS))
+    for key, target in (("core_estop_latency_ms_p99", TARGET_ESTOP_P99_MS),
+                        ("lease_stop_latency_ms_max", TARGET_LEASE_MAX_MS),
+                        ("command_accept_latency_ms_median", TARGET_ACCEPT_MEDIAN_MS),
+                        ("command_accept_latency_ms_p99", TARGET_ACCEPT_P99_MS)):
+        value = out.get(key)
+        if value is None:
+            found.append(f"{key} not measured (see the *_first_error keys)")
+        else:
+            checks.append((key, value, "<=", target))
+    return found + missed_targets(checks)
 
 if __name__ == "__main__":
     raise SystemExit(main())

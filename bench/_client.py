@@ -5,7 +5,7 @@ transport, with real-time scheduling requested and no busy GUI beside it:
 
 - ``core_estop_latency_ms_*``: the caller's ``send(EmergencyStop())`` during a
   fast MoveJ in cruise, to the first per-cycle sample whose commanded joint speed
-  has dropped below 99 % of the cruise speed (the stop word's path);
+  has dropped below the cruise speed (the stop word's path);
 - ``lease_stop_latency_ms_*``: the last lease renewal of a MANUAL joint jog, to
   the first braking sample (the lease timeout + cycles + transit);
 - ``command_accept_latency_ms_*``: ``send`` of a 300 mm MoveL to its ACCEPTED
@@ -35,7 +35,12 @@ from typing import Any
 ESTOP_FROM_DEG = (-90.0, 10.0, 30.0, 0.0, 60.0, 0.0)
 ESTOP_TO_DEG = (90.0, 10.0, 30.0, 0.0, 60.0, 0.0)
 ESTOP_AT_PROGRESS = 0.3
-BRAKING_RATIO = 0.99   # a sample below this share of the cruise speed is braking
+# A sample below this share of the cruise speed is braking. Commanded speeds in
+# cruise are exact, so 0.999 finds the first braking cycle (an e-stop takes 0.5 deg/s
+# off J1's 170 deg/s in it); the 0.99 of tests/motion/test_watchdogs.py is reported
+# beside it (``*_99pct_*``): at J1's 500 deg/s2 it needs three braking cycles.
+BRAKING_RATIO = 0.999
+BRAKING_RATIO_LOOSE = 0.99
 CRUISE_SAMPLES = 20    # the cruise speed: median of this many samples before the event
 ACCEPT_LINE_MM = 300.0
 ACCEPT_SPEED_MM_S = 500.0
@@ -64,10 +69,12 @@ def _summary(prefix: str, values_ms: Sequence[float], n_wanted: int) -> dict[str
     return out
 
 
-def first_braking(rec: Any, t_event: float, period_s: float) -> tuple[float, float]:
-    """(mono_s of the first sample after ``t_event`` whose commanded joint speed,
-    fastest joint from consecutive ``cmd_q_deg`` over the period, is below
-    ``BRAKING_RATIO`` x the cruise speed; that cruise speed in deg/s).
+def first_braking(rec: Any, t_event: float, period_s: float,
+                  ratios: Sequence[float] = (BRAKING_RATIO, BRAKING_RATIO_LOOSE),
+                  ) -> tuple[list[float], float]:
+    """(per ratio, mono_s of the first sample after ``t_event`` whose commanded joint
+    speed, fastest joint from consecutive ``cmd_q_deg`` over the period, is below
+    ratio x the cruise speed; that cruise speed in deg/s).
 
     Raises ``ValueError`` with the reason when the samples do not show it."""
     import numpy as np
@@ -87,10 +94,13 @@ def first_braking(rec: Any, t_event: float, period_s: float) -> tuple[float, flo
     if float(before[-CRUISE_SAMPLES:].min()) < BRAKING_RATIO * cruise:
         raise ValueError(f"not in cruise before the event (speeds down to "
                          f"{float(before[-CRUISE_SAMPLES:].min()):.2f} of {cruise:.2f} deg/s)")
-    after = np.nonzero((mono > t_event) & (v < BRAKING_RATIO * cruise))[0]
-    if not len(after):
-        raise ValueError("no braking sample after the event")
-    return float(mono[int(after[0])]), cruise
+    found = []
+    for ratio in ratios:
+        after = np.nonzero((mono > t_event) & (v < ratio * cruise))[0]
+        if not len(after):
+            raise ValueError(f"no sample below {ratio:g} x the cruise speed after the event")
+        found.append(float(mono[int(after[0])]))
+    return found, cruise
 
 
 def _open(cells: list[Any], period_s: float, mode: Any, **kw: Any) -> Any:
@@ -141,6 +151,7 @@ def estop_latency(cell: Any, reps: int, period_s: float) -> dict[str, Any]:
     from er50hmi.motion.status import ReplyKind
 
     lat_ms: list[float] = []
+    loose_ms: list[float] = []
     cruise: list[float] = []
     errors: list[str] = []
     for _ in range(reps):
@@ -172,13 +183,15 @@ def estop_latency(cell: Any, reps: int, period_s: float) -> dict[str, Any]:
             errors.append(f"{lost} samples lost")
             continue
         try:
-            t_brake, v = first_braking(rec, t_send, period_s)
+            (t_brake, t_loose), v = first_braking(rec, t_send, period_s)
         except ValueError as exc:
             errors.append(f"e-stop: {exc}")
             continue
         lat_ms.append((t_brake - t_send) * 1e3)
+        loose_ms.append((t_loose - t_send) * 1e3)
         cruise.append(v)
     out = _summary("core_estop_latency_ms", lat_ms, reps)
+    out.update(_summary("core_estop_latency_99pct_ms", loose_ms, reps))
     out["core_estop_cruise_deg_s"] = round(statistics.median(cruise), 2) if cruise else None
     out["core_estop_errors"] = len(errors)
     if errors:
@@ -247,6 +260,7 @@ def lease_latency(cell: Any, reps: int, period_s: float) -> dict[str, Any]:
     from er50hmi.motion.status import ReplyKind
 
     lat_ms: list[float] = []
+    loose_ms: list[float] = []
     errors: list[str] = []
     why = (_ok(cell, c.SetMode(c.OperatingMode.MANUAL), 5.0)
            or _ok(cell, c.SetSpeedMode(c.SpeedMode.MIDDLE), 5.0))
@@ -280,12 +294,14 @@ def lease_latency(cell: Any, reps: int, period_s: float) -> dict[str, Any]:
             errors.append(f"{lost} samples lost")
             continue
         try:
-            t_brake, _ = first_braking(rec, t_last, period_s)
+            (t_brake, t_loose), _ = first_braking(rec, t_last, period_s)
         except ValueError as exc:
             errors.append(f"lease: {exc}")
             continue
         lat_ms.append((t_brake - t_last) * 1e3)
+        loose_ms.append((t_loose - t_last) * 1e3)
     out = _summary("lease_stop_latency_ms", lat_ms, reps)
+    out.update(_summary("lease_stop_latency_99pct_ms", loose_ms, reps))
     out["lease_stop_errors"] = len(errors)
     if errors:
         out["lease_stop_first_error"] = errors[0]

@@ -59,11 +59,15 @@ per-cycle samples' ``mono_s`` (the client's ``time.monotonic()`` clock):
 - ``core_estop_latency_ms_{median,p99,max,n}``: ``send(EmergencyStop())`` during a
   J1 MoveJ of 180 deg at 100 % in cruise (progress > 0.3) to the first sample whose
   commanded joint speed (fastest joint, consecutive ``cmd_q_deg`` / period) is
-  below 0.99 x the cruise speed; Reset and power on between repetitions (20,
-  --quick 5). Target p99 <= one period + 3 ms (5 ms at 2 ms).
+  below 0.999 x the cruise speed (the first braking cycle: cruise speeds are
+  exact); Reset and power on between repetitions (20, --quick 5). Target p99 <=
+  one period + 3 ms (5 ms at 2 ms). ``core_estop_latency_99pct_ms_*`` judges
+  0.99 x cruise instead (as tests/motion/test_watchdogs.py does), which at J1's
+  500 deg/s2 from 170 deg/s takes two more braking cycles: no target.
 - ``lease_stop_latency_ms_{median,max}``: MANUAL J1 joint jog (Middle), the caller
-  stops calling after one last ``renew_lease()``, to the first braking sample;
-  10 repetitions (--quick 3), alternating direction. Target max <= 150 ms.
+  stops calling after one last ``renew_lease()``, to the first braking sample (as
+  above; ``lease_stop_latency_99pct_ms_*`` at 0.99); 10 repetitions (--quick 3),
+  alternating direction. Target max <= 150 ms.
 - ``command_accept_latency_ms_{median,p99}``: ``send`` of a 300 mm MoveL (from
   ``START_JOINTS_DEG``, alternately +Y and back) to its ACCEPTED reply
   (``wait_accepted``); 30 repetitions (--quick 10). Targets median <= 25 ms,

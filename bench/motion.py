@@ -3,7 +3,7 @@
 Run from the repository root::
 
     python bench/motion.py            # 60 s windows (about 5 minutes)
-    python bench/motion.py --quick    # 10 s windows (about 1 minute)
+    python bench/motion.py --quick    # 10 s windows (about 1.5 minutes)
 
 Prints ONE JSON object with flat keys whose names carry the unit.
 

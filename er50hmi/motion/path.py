@@ -339,7 +339,7 @@ def iter_check_path(robot: Robot, path: CartesianPath, q_start_deg: Sequence[flo
                            f"needs a configuration change ({', '.join(changed)}: {config} -> "
                            f"{res.solution.config})")
         jumps = [abs(a - b) for a, b in zip(q, q_prev, strict=True)]
-        worst = max(range(6), key=lambda i: jumps[i])
+        worst = max(range(len(jumps)), key=lambda i: jumps[i])
         if jumps[worst] > JUMP_DEG_PER_SAMPLE:
             wrapped = abs(jumps[worst] - 360.0) < JUMP_DEG_PER_SAMPLE
             if wrapped:

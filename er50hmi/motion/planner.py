@@ -173,7 +173,7 @@ def plan_movej(ctx: PlanContext, q0: Sequence[float], q1: Sequence[float],
         return JointPlan(q0t, q1t, ULimits(1e3, 1e4, 1e5, "no motion"))
     v_u = a_u = j_u = math.inf
     why = ""
-    for i in range(6):
+    for i in range(len(dq)):
         if dq[i] > 1e-12:
             vi = m.max_speed_deg_s[i] * frac / dq[i]
             if vi < v_u:

@@ -42,6 +42,7 @@ import numpy as np
 
 from er50hmi.kinematics import Frame, Robot, load_robot
 from er50hmi.kinematics.orientation import matrix_to_pose
+from er50hmi.motion.commands import DWELL_MAX_S
 from er50hmi.motion.path import ArcPath, LinePath, PathError, PathFailure, check_path
 from er50hmi.motion.planner import MOVEJ_SPEED_MAX_PERCENT
 from er50hmi.program import geometry as geo
@@ -94,9 +95,9 @@ MAX_PROGRAM_BYTES = 1_048_576
 POSE_POSITION_LIMIT_MM = 100_000.0
 # |a|, |b|, |c| of a pose: one full turn either way.
 POSE_ANGLE_LIMIT_DEG = 360.0
-# The worker's Dwell refuses non-finite and negative times; the language also
-# bounds a Wait to one day, so a typo (Wait 1e9) fails here, not on the robot.
-WAIT_MAX_S = 86_400.0
+# A Wait is the worker's Dwell: the same bound, so what the controller would refuse
+# (and a typo like Wait 1e9) fails here, not on the robot.
+WAIT_MAX_S = DWELL_MAX_S
 # A Jump's repeat count: a whole number from 0 to this.
 JUMP_REPEAT_MAX = 1_000_000_000
 
@@ -184,7 +185,7 @@ def _describe(node: Arg) -> str:
 
 def _max_joint_gap(a: Sequence[float], b: Sequence[float]) -> tuple[float, int]:
     gap, joint = 0.0, 0
-    for i in range(6):
+    for i in range(len(a)):
         d = abs(a[i] - b[i])
         if d > gap:
             gap, joint = d, i + 1
@@ -1026,7 +1027,8 @@ class _Compiler:
             self.steps.append(None)
             return
         if seconds > WAIT_MAX_S:
-            self.at(node.span, f"Wait time must be at most {_num(WAIT_MAX_S)} s (one day), got "
+            self.at(node.span, f"Wait time must be at most {_num(WAIT_MAX_S)} s (the "
+                               "controller's Dwell limit), got "
                                f"{shown(node.text)}", kind="wait time")
             self.steps.append(None)
             return

@@ -170,3 +170,38 @@ def axis_angle_rows(axis: Sequence[float], angle_rad: float) -> list[list[float]
     return [[c + x * x * v, x * y * v - z * s, x * z * v + y * s],
             [y * x * v + z * s, c + y * y * v, y * z * v - x * s],
             [z * x * v - y * s, z * y * v + x * s, c + z * z * v]]
+
+
+def matrices_to_euler(rots: np.ndarray, convention: str = "zyz") -> np.ndarray:
+    """(N, 3) Euler angles (deg) of (N, 3, 3) rotations, as :func:`matrix_to_euler` gives
+    them row by row; the default convention vectorised (the cycle's sample batches)."""
+    rots = np.asarray(rots, dtype=float)
+    if convention != "zyz":
+        return np.array([matrix_to_euler(r, convention) for r in rots.tolist()]).reshape(-1, 3)
+    r00, r01, r02 = rots[:, 0, 0], rots[:, 0, 1], rots[:, 0, 2]
+    r10, r11, r12 = rots[:, 1, 0], rots[:, 1, 1], rots[:, 1, 2]
+    r22 = rots[:, 2, 2]
+    sb = np.hypot(r02, r12)
+    b = np.arctan2(sb, r22)
+    c = np.arctan2(r12, r02)
+    cc, sc = np.cos(c), np.sin(c)
+    a = np.arctan2(cc * r10 - sc * r00, cc * r11 - sc * r01)
+    lock = sb <= _GIMBAL_EPS
+    if lock.any():
+        up = r22 > 0
+        a = np.where(lock, 0.0, a)
+        c = np.where(lock & up, np.arctan2(r10, r00), c)
+        c = np.where(lock & ~up, np.arctan2(-r10, -r00), c)
+    out = np.empty((len(rots), 3))
+    out[:, 0] = _norm_deg_array(a * _RAD)
+    out[:, 1] = b * _RAD
+    out[:, 2] = _norm_deg_array(c * _RAD)
+    return out
+
+
+def _norm_deg_array(x: np.ndarray) -> np.ndarray:
+    """:func:`_norm_deg` for arrays: wrap into (-180, 180], no -0.0."""
+    x = np.fmod(x, 360.0)
+    x = np.where(x <= -180.0, x + 360.0, np.where(x > 180.0, x - 360.0, x))
+    x = np.where(np.abs(x + 180.0) < 1e-12, 180.0, x)
+    return x + 0.0

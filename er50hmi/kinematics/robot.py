@@ -24,7 +24,11 @@ import numpy as np
 
 from er50hmi.kinematics import solver
 from er50hmi.kinematics.frames import invert
-from er50hmi.kinematics.orientation import matrix_to_euler, matrix_to_pose, pose_to_matrix
+from er50hmi.kinematics.orientation import (
+    matrices_to_euler,
+    matrix_to_pose,
+    pose_to_matrix,
+)
 from er50hmi.kinematics.robotfile import RobotModel, load_robot_model
 
 _DEG = math.pi / 180.0
@@ -168,10 +172,7 @@ class Robot:
         t = self.forward_batch(q_deg, tool)
         out = np.empty((t.shape[0], 6))
         out[:, :3] = t[:, :3, 3]
-        conv = self.convention
-        rots = t[:, :3, :3].tolist()
-        for k, r in enumerate(rots):
-            out[k, 3:] = matrix_to_euler(r, conv)
+        out[:, 3:] = matrices_to_euler(t[:, :3, :3], self.convention)
         return out
 
     def pose_to_matrix(self, pose: Sequence[float]) -> np.ndarray:

@@ -47,6 +47,8 @@ _WAIT_SLICE_S = 0.02
 STATUS_CAPACITY = 65536
 SPIN_MAX_S = 150e-6
 REPLY_MEMORY = 20000
+# The worker takes at most this many commands from the queue in one cycle.
+COMMANDS_PER_CYCLE = 64
 
 
 @dataclass(frozen=True)
@@ -87,21 +89,24 @@ class _QueuePort:
     commands: Any
     outbox: Any
 
-    def poll(self) -> list[c.Command]:
-        out = []
+    def poll(self, limit: int = COMMANDS_PER_CYCLE) -> list[c.Command]:
+        """At most ``limit`` queued commands: the rest wait for the next cycle, so a
+        flood of commands cannot stretch one cycle (the stop word is read each cycle)."""
+        out: list[c.Command] = []
         q = self.commands
-        while True:
+        while len(out) < limit:
             try:
                 out.append(q.get_nowait())
             except queue.Empty:
-                return out
+                break
+        return out
 
     def wait(self, timeout_s: float) -> list[c.Command]:
         try:
             first = self.commands.get(timeout=timeout_s)
         except queue.Empty:
             return []
-        return [first, *self.poll()]
+        return [first, *self.poll(COMMANDS_PER_CYCLE - 1)]
 
     def emit(self, item: Reply | Event) -> None:
         self.outbox.put(item)

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from er50hmi.kinematics.orientation import axis_angle_rows
-from er50hmi.kinematics.robot import Robot
+from er50hmi.kinematics.robot import Robot, SingularityDistances
 from er50hmi.motion import commands as c
 from er50hmi.motion.motions import CartesianJogMotion, JointJogMotion
 from er50hmi.motion.speeds import SPEED_MODES
@@ -56,9 +56,10 @@ def joint_jog(s: JogSetup, cmd: c.JogJoint) -> JointJogMotion:
                           s.manual_cap_mm_s, s.tool)
 
 
-def singular_refusal(robot: Robot, q: Joints) -> str:
-    """Why a Cartesian jog cannot start at ``q`` (too near a singularity), with the way out."""
-    sd = robot.singularity(q)
+def singular_refusal(robot: Robot, q: Joints, sd: SingularityDistances | None = None) -> str:
+    """Why a Cartesian jog cannot start at ``q`` (too near a singularity), with the way out
+    (``sd``: the singularity distances at ``q`` when the caller has them)."""
+    sd = sd if sd is not None else robot.singularity(q)
     thr = robot.model.singularity
     k = SINGULAR_START_FACTOR
     if sd.wrist_deg < thr.wrist_stop_deg * k:

@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING
 
 from er50hmi.fieldbus.cia402 import error_text
 from er50hmi.kinematics.orientation import matrix_to_pose
+from er50hmi.kinematics.robot import SingularityDistances
 from er50hmi.motion.jogs import singular_refusal
 from er50hmi.motion.status import CycleInfo, PauseReason, Status
 
@@ -27,10 +28,9 @@ NEAR_LIMIT_DEG = 2.0
 CYCLE_INFO_EVERY = 200
 
 
-def warnings_at(w: MotionWorker, q: Joints) -> tuple[str, ...]:
+def warnings_at(w: MotionWorker, q: Joints, sd: SingularityDistances) -> tuple[str, ...]:
     robot = w.robot
     out = []
-    sd = robot.singularity(q)
     thr = robot.model.singularity
     if sd.wrist_deg < thr.wrist_warn_deg:
         out.append(f"near the wrist singularity (J5 = {q[4]:.2f} deg)")
@@ -75,6 +75,7 @@ def build_status(w: MotionWorker) -> Status:
     act_pose = matrix_to_pose(robot.forward_rows(drives.act_q, frames.tool), robot.convention)
     cmd_pose = matrix_to_pose(robot.forward_rows(w.cmd_q, frames.tool), robot.convention)
     codes = drives.inp.error_code
+    sd = robot.singularity(w.cmd_q)
     m = w.motion
     active = m.kind if m is not None else ("EStop" if w.brake is not None else "")
     return Status(
@@ -97,8 +98,8 @@ def build_status(w: MotionWorker) -> Status:
         active_id=m.id if m is not None else 0, active_tag=m.tag if m is not None else 0,
         progress=m.progress if m is not None else 0.0,
         queued=len(w.plans), last_id=w.last_id,
-        warnings=warnings_at(w, w.cmd_q), error=w.error or w.crashed,
-        cartesian_jog_refusal=singular_refusal(robot, w.cmd_q),
+        warnings=warnings_at(w, w.cmd_q, sd), error=w.error or w.crashed,
+        cartesian_jog_refusal=singular_refusal(robot, w.cmd_q, sd),
         braking=w.brake is not None or w.disable_at is not None,
         joint_min_deg=robot.model.min_deg, joint_max_deg=robot.model.max_deg,
         error_kind=w.error_kind, compensation=drives.compensation,

@@ -99,8 +99,10 @@ GC_MIN_PENDING = 200
 GC_GEN1_EVERY = 500
 GC_FULL_EVERY = 15000
 # Samples reach the ring in batches of this many cycles (64 ms at 2 ms): one
-# vectorised FK for all costs about what two scalar ones do, per batch.
+# vectorised FK for all costs about what two scalar ones do, per batch. On
+# simulated time nobody watches live: larger batches, flushed whenever it idles.
 SAMPLE_BATCH = 32
+SAMPLE_BATCH_SIM = 512
 # The same internal error is reported again at most this often (s of worker time).
 INTERNAL_REPEAT_S = 1.0
 _BRAKING_DISABLES = (ErrorKind.EMERGENCY_STOP, ErrorKind.INTERNAL)
@@ -160,7 +162,8 @@ class MotionWorker(CommandHandlers, threading.Thread):
             capacity_for(config.period_s))
         self._prev_cmd_tcp: np.ndarray | None = None
         # Sample rows wait here (t, mono, cmd q, act q, lateness, tag) for one batch FK.
-        self._stage = np.empty((SAMPLE_BATCH, 4 + 2 * self.dof))
+        batch = SAMPLE_BATCH_SIM if config.sim_time else SAMPLE_BATCH
+        self._stage = np.empty((batch, 4 + 2 * self.dof))
         self._staged = 0
         self.stops = stops if stops is not None else StopWatch(StopWord().buf)
         # commanded joints and their per-cycle velocity
@@ -303,7 +306,11 @@ class MotionWorker(CommandHandlers, threading.Thread):
                     cmds = self.port.poll()
                 else:
                     direct = self.stops.poll()
-                    cmds = self.port.wait(0.05) if self._idle() else self.port.poll()
+                    if self._idle():
+                        self._commit_samples()  # nothing moves: readers get every cycle
+                        cmds = self.port.wait(0.05)
+                    else:
+                        cmds = self.port.poll()
                     self.stats.cycles += 1
                 # Stops first, each once: from the stop word, or from the queue if
                 # the word was overwritten before this cycle saw it.

@@ -224,3 +224,17 @@ def test_rotation_angle_deg() -> None:
     r2 = r1 @ Rotation.from_rotvec([0.0, 0.0, np.radians(25.0)]).as_matrix()
     assert rotation_angle_deg(r1, r2) == pytest.approx(25.0, abs=1e-6)
     assert rotation_angle_deg(r1, r1) == pytest.approx(0.0, abs=1e-5)
+
+
+@settings(max_examples=50, deadline=None)
+@given(st.lists(st.tuples(st.floats(-180, 180), st.sampled_from([0.0, 1e-14, 30.0, 90.0,
+                                                                 179.9999999, 180.0]),
+                          st.floats(-180, 180)), min_size=1, max_size=20),
+       st.sampled_from(["zyz", "ZYX", "xyz", "XYZ"]))
+def test_the_batch_conversion_equals_the_scalar_one(angles, convention) -> None:
+    from er50hmi.kinematics.orientation import matrices_to_euler
+
+    rots = np.array([euler_to_matrix(a, b, c, convention) for a, b, c in angles])
+    batch = matrices_to_euler(rots, convention)
+    scalar = np.array([matrix_to_euler(r, convention) for r in rots])
+    assert np.allclose(batch, scalar, atol=1e-9), (batch, scalar)

@@ -224,9 +224,9 @@ class CycleGate:
                 self._credits -= 1
             self.cycles += 1
 
-    def _gated_poll(self) -> list[c.Command]:
+    def _gated_poll(self, *limit: int) -> list[c.Command]:
         self._take()
-        cmds = self._poll()
+        cmds = self._poll(*limit)  # the port takes at most so many commands a cycle
         self.received.extend(cmd.id for cmd in cmds if isinstance(cmd, c.Command)
                              and not isinstance(cmd, self._untracked))
         return cmds

@@ -356,3 +356,19 @@ def test_non_finite_and_malformed_points_refused() -> None:
     assert calibrate_user_frame((0, 0, 0), "abc", (0, 500, 0)).kind == "bad_input"
     res = calibrate_user_frame((0, 0, 0), (500, 0, 0), (0, 500, 0), convention="zxz")
     assert res.kind == "bad_input" and "unknown orientation convention 'zxz'" in res.reason
+
+
+@pytest.mark.parametrize("n", [24, 36])
+def test_known_tcp_recovered_to_a_hundredth_from_many_noisy_touches(robot: Robot,
+                                                                    n: int) -> None:
+    """0.01 mm from 0.02 mm touch noise in every single calibration: with enough touches
+    from clearly different orientations (the error falls as sqrt(2 / (N - 1)))."""
+    flanges = [robot.forward(q) for q in _touch_joints(robot, _tcp_orientations(n, 45.0, 7))]
+    rng = np.random.default_rng(1000 + n)
+    worst = 0.0
+    for _ in range(30):
+        res = calibrate_tcp(_noisy(flanges, rng))
+        assert res.ok, res.reason
+        assert len(res.residuals_mm) == n and res.max_residual_mm <= 0.07
+        worst = max(worst, float(np.linalg.norm(np.subtract(res.tcp_offset_mm, TCP_MM))))
+    assert worst <= 0.01, worst

@@ -403,8 +403,7 @@ class MotionWorker(CommandHandlers, threading.Thread):
     def _after_cycle(self, ticker: Ticker | None) -> None:
         """Record, publish, answer, then the slack work; each part on its own, so a
         failing publish does not hold back the events that say why."""
-        self._guarded("the recorder", self._record)
-        self._guarded("the sample ring", self._sample, ticker)
+        self._guarded("the recorder and the sample ring", self._record, ticker)
         if self.cycles % self.cfg.publish_every == 0 or self._outgoing:
             self._guarded("the status publish", self._publish)
         self._guarded("the event channel", self._flush_outgoing)
@@ -415,21 +414,19 @@ class MotionWorker(CommandHandlers, threading.Thread):
         self._guarded("the planner", self._plan, budget_end)
         self._guarded("the recorder", self._write_recording, ticker, budget_end)
 
-    def _record(self) -> None:
+    def _record(self, ticker: Ticker | None) -> None:
+        """This cycle into the recorder (CSV stream, ring) and into the sample ring's
+        staging rows; every few cycles the TCP poses of the staged rows are computed in
+        one batch and the records go to the ring."""
+        act_q = self.drives.plant_joints()
+        tag = self.motion.tag if self.motion is not None else 0
         if self.recorder.streaming or (self.cycles % self.cfg.publish_every == 0):
-            tag = self.motion.tag if self.motion is not None else 0
-            self.recorder.add((self.t, *self.cmd_q, *self.drives.plant_joints(), float(tag)))
-
-    def _sample(self, ticker: Ticker | None) -> None:
-        """This cycle's joints into the staging rows; every few cycles the TCP poses of
-        the staged rows are computed in one batch and the records go to the ring."""
+            self.recorder.add((self.t, *self.cmd_q, *act_q, float(tag)))
         late_us = 0.0
         if ticker is not None:
             late_us = max(0.0, (ticker.last_wake_ns - ticker.deadline_ns) / 1000.0)
-        tag = self.motion.tag if self.motion is not None else 0
         k = self._staged
-        self._stage[k] = (self.t, time.monotonic(), *self.cmd_q, *self.drives.plant_joints(),
-                          late_us, float(tag))
+        self._stage[k] = (self.t, time.monotonic(), *self.cmd_q, *act_q, late_us, float(tag))
         self._staged = k + 1
         if self._staged >= len(self._stage):
             self._commit_samples()

@@ -57,6 +57,14 @@ _NEGATIVE_NUMBER = re.compile(
     r"^-(?:(?:\d+\.?\d*|\.\d+)(?:e[+-]?\d+)?|inf|infinity|nan)$", re.IGNORECASE)
 
 
+# The HMI's choices, spelled here so that the parser never imports Qt (a test checks
+# that they match er50hmi.hmi.pages.PAGE_KEYS and er50hmi.hmi.i18n.LANGUAGES).
+BUSES = ("sim",)
+LANGS = ("en", "zh_CN")
+PAGES = ("teach", "jog-joint", "jog-cartesian", "program", "frames", "settings", "events")
+PERIOD_MS_RANGE = (0.5, 20.0)
+
+
 class _Parser(argparse.ArgumentParser):
     """An ArgumentParser that reads every negative number as a value, never as an option."""
 
@@ -162,6 +170,18 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--cell-dir", metavar="DIR", default=None,
                    help=f"cell folder: tool and user frames that check, run and frames use "
                         f"(default: {default_cell_dir()})")
+    hmi = p.add_argument_group("the HMI (no command)")
+    hmi.add_argument("--bus", choices=BUSES, default=None,
+                     help="drive bus: sim = the simulated ER50 cell (default)")
+    hmi.add_argument("--period-ms", type=float, default=None, metavar="MS",
+                     help="motion cycle period in ms (default 2)")
+    hmi.add_argument("--lang", choices=LANGS, default=None,
+                     help="language (default: the setting, else the system's)")
+    hmi.add_argument("--page", choices=PAGES, default=None,
+                     help="the page to open")
+    hmi.add_argument("--screenshot", metavar="PNG", default=None,
+                     help="open the window, let it settle, save it as PNG and exit "
+                          "(starts a virtual X server when there is no display)")
     common = _option_parents()
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
 
@@ -420,19 +440,6 @@ def _cmd_run(args: argparse.Namespace) -> int:
                        report_md=args.report, plot_png=args.plot).exit_code
 
 
-def _demo(parser: argparse.ArgumentParser, robot: Robot) -> int:
-    """Shown by ``er50hmi`` until the HMI is available: help and a kinematics demo."""
-    parser.print_help()
-    q = [0.0, 0.0, 0.0, 0.0, 30.0, 0.0]
-    pose = robot.forward_pose(q)
-    res = robot.inverse(robot.forward(q), near=q)
-    print(f"\nKinematics demo ({robot.model.name}):")
-    print(f"  FK {_fmt(q, 1)} deg -> x y z = {_fmt(pose[:3], 3)} mm, "
-          f"a b c = {_fmt(pose[3:], 3)} deg")
-    print(f"  IK back (least change) -> {_fmt(res.q_deg if res.q_deg is not None else [], 3)}")
-    return 0
-
-
 def _load_robot(path: str | None) -> Robot | None:
     """The robot file every command uses; None (and the reason printed) if it is bad."""
     from er50hmi.kinematics import RobotFileError, load_robot
@@ -453,7 +460,7 @@ def _dispatch(argv: Sequence[str] | None) -> int:
     # A --robot given is always loaded, so a bad file is reported whatever the command;
     # without one, only the commands that compute with the robot load the shipped file
     # (check and frames: the cell folder's frames are checked against its tool).
-    needs_robot = command in (None, "kin", "check", "frames") or (
+    needs_robot = command in ("kin", "check", "frames") or (
         command == "points" and args.points_command in ("add", "update"))
     if args.robot is not None or needs_robot:
         robot = _load_robot(args.robot)
@@ -480,8 +487,31 @@ def _dispatch(argv: Sequence[str] | None) -> int:
         return points_main(args, robot=robot)
     if command == "run":
         return _cmd_run(args)
-    assert robot is not None
-    return _demo(parser, robot)
+    return _cmd_hmi(args)
+
+
+def _cmd_hmi(args: argparse.Namespace) -> int:
+    """No command: the HMI window (or its screenshot)."""
+    from er50hmi.app import CellChoice
+    from er50hmi.hmi.main import HmiOptions, run
+
+    period_ms = 2.0 if args.period_ms is None else args.period_ms
+    lo, hi = PERIOD_MS_RANGE
+    if not (math.isfinite(period_ms) and lo <= period_ms <= hi):
+        print(f"er50hmi: --period-ms {period_ms:g}: must be {lo:g}..{hi:g} ms",
+              file=sys.stderr)
+        return EXIT_USAGE
+    if args.screenshot is not None:
+        target = os.path.dirname(os.path.abspath(args.screenshot))
+        if not os.path.isdir(target) or not os.access(target, os.W_OK):
+            print(f"er50hmi: --screenshot {args.screenshot}: the folder {target} is not "
+                  f"writable", file=sys.stderr)
+            return 1
+    choice = CellChoice(robot_file=args.robot, cell_dir=args.cell_dir,
+                        bus=args.bus or "sim", period_s=period_ms / 1000.0)
+    return run(HmiOptions(choice=choice, programs_dir=args.dir, lang=args.lang or "",
+                          page=args.page or "", screenshot=args.screenshot,
+                          bus_from_command_line=args.bus is not None))
 
 
 def _silence_stdout() -> None:

@@ -29,7 +29,7 @@ else:
     os.environ["QT_QPA_PLATFORM"] = "xcb"
     NO_GL_REASON = ""
 
-from er50hmi.hmi.display import set_application_attributes  # noqa: E402
+from er50hmi.hmi.display import set_application_attributes
 
 set_application_attributes()
 

@@ -4,8 +4,6 @@ from __future__ import annotations
 
 from PySide6.QtCore import Qt
 
-from er50hmi.motion import commands as c
-
 
 def test_window_connects_and_powers_on_from_the_button(hmi):
     assert "connected" in hmi.window.header.connection.text()
@@ -37,8 +35,7 @@ def test_estop_key_latches_from_any_focus(hmi):
     hmi.power_on()
     hmi.window.nav.setFocus()
     hmi.qtbot.keyClick(hmi.window.nav, Qt.Key.Key_F12)
-    st = hmi.wait_status(lambda s: s.estop_latched, 3, "e-stop latched")
-    assert not st.powered or st.braking or True
+    hmi.wait_status(lambda s: s.estop_latched, 3, "e-stop latched")
     hmi.wait(lambda: hmi.window.safety.estop.property("latched") is True, 2, "latched look")
     assert not hmi.window.safety.power.isEnabled()
     assert "reset" in hmi.window.safety.power.toolTip().lower()

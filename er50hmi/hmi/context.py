@@ -31,6 +31,7 @@ class Hub(QObject):
     executor_status = Signal(object)           # ExecutorStatus of the program run, or None
     language_changed = Signal(str)
     frames_changed = Signal()                  # the cell folder's frames were written
+    settings_changed = Signal(str)             # a QSettings key the Settings page changed
 
 
 @dataclass

@@ -1,0 +1,184 @@
+"""The Jog (joint) page on the real motion process: hold-to-run jog, steps, every way a
+press ends (release, focus loss, a stalled GUI thread, a key release), the AUTOMATIC
+lock and a joint standing at its range limit."""
+
+from __future__ import annotations
+
+import json
+import time
+
+import numpy as np
+from PySide6.QtCore import QEvent, Qt
+from PySide6.QtGui import QKeyEvent
+from PySide6.QtWidgets import QApplication, QWidget
+
+from er50hmi.motion.commands import OperatingMode
+from er50hmi.motion.status import GroupState
+
+LEFT = Qt.MouseButton.LeftButton
+
+
+def _stands_still(s) -> bool:
+    return s.group_state is GroupState.STANDBY and all(v == 0.0 for v in s.cmd_joint_vel_deg_s)
+
+
+def test_hold_release_one_step_and_focus_loss(hmi):
+    hmi.power_on()
+    page = hmi.page("jog-joint")
+    plus = page.buttons[(1, 1)]
+    hmi.wait(plus.isEnabled, 3, "J1+ enabled")
+    assert plus.property("jog") == "true"
+
+    # Press and hold: J1 increases, the line says so; release: it stops and stays.
+    hmi.qtbot.mousePress(plus, LEFT)
+    hmi.wait_status(lambda s: s.cmd_joints_deg[0] > 0.3, 5, "J1 to increase")
+    assert "J1+" in page.why.text() and "jogging" in page.why.text()
+    assert page.lamps[1].level == "busy"
+    hmi.qtbot.mouseRelease(plus, LEFT)
+    st = hmi.wait_status(_stands_still, 3, "the jog to stop")
+    j1 = st.cmd_joints_deg[0]
+    hmi.wait(lambda: "released" in page.why.text(), 2, "why: released")
+    hmi.settle(0.3)
+    assert hmi.status.cmd_joints_deg[0] == j1
+    assert abs(float(page.actual[1].text().rstrip("°")) - hmi.status.joints_deg[0]) < 0.01
+
+    # One incremental press of 1 deg moves J1 by exactly 1 deg.
+    hmi.qtbot.mouseClick(page.steps.buttons[1.0], LEFT)
+    assert page.steps.step == 1.0
+    hmi.wait(plus.isEnabled, 3, "J1+ enabled for a step")
+    start = hmi.status.joints_deg[0]
+    hmi.qtbot.mousePress(plus, LEFT)
+    hmi.wait(lambda: "step done" in page.why.text(), 10, "the step to finish")
+    hmi.qtbot.mouseRelease(plus, LEFT)
+    st = hmi.wait_status(lambda s: abs(s.joints_deg[0] - start - 1.0) < 0.01, 3,
+                         "J1 one degree further")
+    hmi.settle(0.2)
+    assert abs(hmi.status.joints_deg[0] - start - 1.0) < 0.01
+
+    # Focus loss stops a held jog: another top-level window becomes active.
+    hmi.qtbot.mouseClick(page.steps.continuous, LEFT)
+    hmi.wait(plus.isEnabled, 3, "J1+ enabled")
+    hmi.qtbot.mousePress(plus, LEFT)
+    hmi.wait_status(lambda s: s.cmd_joint_vel_deg_s[0] > 1.0, 5, "the jog to run")
+    other = QWidget()
+    other.setWindowTitle("another program")
+    other.resize(200, 100)
+    other.show()
+    other.activateWindow()
+    try:
+        hmi.wait(lambda: not plus.holding, 3, "focus loss to end the press")
+        if QApplication.focusWindow() is other.windowHandle():
+            assert "focus" in page.why.text()
+        hmi.wait_status(_stands_still, 3, "the jog to stop after focus loss")
+        assert not hmi.controller.holding
+    finally:
+        other.close()
+        other.deleteLater()
+        hmi.window.activateWindow()
+    hmi.qtbot.mouseRelease(plus, LEFT)
+
+    # And the window's own call (a dialog opening) ends it too.
+    hmi.wait(plus.isEnabled, 3, "J1+ enabled")
+    hmi.qtbot.mousePress(plus, LEFT)
+    hmi.wait_status(lambda s: s.cmd_joint_vel_deg_s[0] > 1.0, 5, "the jog to run")
+    hmi.window.release_holds()
+    hmi.wait_status(_stands_still, 3, "the jog to stop after release_holds")
+    assert "focus" in page.why.text()
+    hmi.qtbot.mouseRelease(plus, LEFT)
+
+
+def test_gui_stall_stops_the_jog_within_the_lease(hmi):
+    hmi.power_on()
+    page = hmi.page("jog-joint")
+    plus = page.buttons[(1, 1)]
+    hmi.wait(plus.isEnabled, 3, "J1+ enabled")
+    records: list[np.ndarray] = []
+    hmi.controller.samples_arrived.connect(records.append)
+    hmi.qtbot.mousePress(plus, LEFT)
+    hmi.wait_status(lambda s: s.cmd_joint_vel_deg_s[0] > 3.0, 5, "the jog at cruise speed")
+    hmi.settle(0.3)
+    t0 = time.monotonic()
+    time.sleep(0.5)            # the GUI thread stalls with the button held
+    hmi.settle(0.4)
+    assert plus.holding        # the press did not end: the lease did it
+    rec = np.concatenate(records)
+    after = rec[rec["mono_s"] >= t0]
+    assert len(after) > 100, "the samples of the stall"
+    q = after["cmd_q_deg"][:, 0]
+    moving = np.nonzero(np.abs(np.diff(q)) > 1e-9)[0]
+    assert len(moving), "J1 was moving when the stall began"
+    stop_at = after["mono_s"][moving[-1] + 1] - t0
+    # Lease 0.1 s, then a short ramp at Slow; generous margin for a loaded machine.
+    # Braking begins within the bound of #6 (0.15 s for a stall: the lease is 0.1 s),
+    # the axis stands a short ramp later; margins for a loaded machine.
+    step = np.diff(q)
+    cruise = float(np.median(step[:20]))
+    assert cruise > 0
+    slower = np.nonzero(step < 0.999 * cruise)[0]
+    brake_at = after["mono_s"][slower[0] + 1] - t0
+    assert brake_at < 0.2, f"braking began {brake_at:.3f} s into the stall"
+    assert stop_at < 0.3, f"J1 still commanded {stop_at:.3f} s into the stall"
+    j1 = hmi.status.cmd_joints_deg[0]
+    hmi.settle(0.3)
+    assert hmi.status.cmd_joints_deg[0] == j1, "the jog must not restart after the stall"
+    hmi.wait(lambda: "lease lapsed" in page.why.text(), 3, "why: the lease lapsed")
+    hmi.qtbot.mouseRelease(plus, LEFT)
+
+
+def test_automatic_lock_limit_refusal_and_keyboard_jog(hmi):
+    page = hmi.page("jog-joint")
+    hmi.set_mode(OperatingMode.AUTOMATIC)
+    hmi.power_on()
+    hmi.wait(lambda: page.lock.isVisible(), 3, "the lock line")
+    assert "AUTOMATIC" in page.lock.text()
+    for b in page.buttons.values():
+        assert not b.isEnabled()
+        assert "MANUAL" in b.toolTip()
+    hmi.set_mode(OperatingMode.MANUAL)
+    hmi.wait(lambda: not page.lock.isVisible(), 3, "the lock to lift")
+
+    # J5 at its upper limit: J5+ refused with the reason, J5- allowed, the bar red.
+    hi = hmi.status.joint_max_deg[4]
+    hmi.move_joints((0, 0, 0, 0, hi - 0.02, 0))
+    page.refresh(hmi.status)
+    hmi.wait(lambda: page.buttons[(5, -1)].isEnabled(), 3, "J5- enabled")
+    plus5 = page.buttons[(5, 1)]
+    assert not plus5.isEnabled()
+    assert "range limit" in plus5.toolTip()
+    assert page.bars[5].near_limit
+    hmi.qtbot.mousePress(plus5, LEFT)
+    hmi.settle(0.3)
+    assert hmi.status.cmd_joints_deg[4] == hi - 0.02 or abs(
+        hmi.status.cmd_joints_deg[4] - (hi - 0.02)) < 1e-6
+    hmi.qtbot.mouseRelease(plus5, LEFT)
+    # A 10 deg step away is fine; one toward is refused before it is sent.
+    hmi.qtbot.mouseClick(page.steps.buttons[10.0], LEFT)
+    assert not plus5.isEnabled()
+    hmi.qtbot.mouseClick(page.steps.continuous, LEFT)
+
+    # Keyboard jog from the settings: press starts, auto-repeat is the same press,
+    # release ends; release_holds() ends a keyboard jog too.
+    hmi.ctx.settings.setValue("jog/keys", json.dumps({"J1+": "W", "J1-": "Q"}))
+    hmi.ctx.hub.settings_changed.emit("jog/keys")
+    assert "J1+ = W" in page.keys_hint.text()
+    page.buttons[(1, 1)].setFocus()
+    hmi.wait(lambda: page.buttons[(1, 1)].isEnabled(), 3, "J1+ enabled")
+    hmi.qtbot.keyPress(page.buttons[(1, 1)], Qt.Key.Key_W)
+    hmi.wait_status(lambda s: s.cmd_joints_deg[0] > 0.2, 5, "J1 to move by the key")
+    target = QApplication.focusWidget() or page
+    for _ in range(3):   # X11 auto-repeat: release+press pairs flagged as auto-repeat
+        for kind in (QEvent.Type.KeyRelease, QEvent.Type.KeyPress):
+            QApplication.sendEvent(target, QKeyEvent(kind, Qt.Key.Key_W,
+                                                     Qt.KeyboardModifier.NoModifier, "w",
+                                                     True))
+        hmi.settle(0.05)
+    assert hmi.controller.holding and hmi.status.cmd_joint_vel_deg_s[0] > 0
+    hmi.qtbot.keyRelease(page.buttons[(1, 1)], Qt.Key.Key_W)
+    hmi.wait_status(_stands_still, 3, "the key release to stop J1")
+    assert "key released" in page.why.text()
+    hmi.qtbot.keyPress(page.buttons[(1, 1)], Qt.Key.Key_Q)
+    hmi.wait_status(lambda s: s.cmd_joint_vel_deg_s[0] < -1.0, 5, "J1- by the key")
+    hmi.window.release_holds()
+    hmi.wait_status(_stands_still, 3, "release_holds to stop the keyboard jog")
+    assert not page.keyjog.held
+    hmi.qtbot.keyRelease(page.buttons[(1, 1)], Qt.Key.Key_Q)

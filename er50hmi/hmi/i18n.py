@@ -9,8 +9,10 @@ those are looked up in the ``core`` context, and shown as they are when unknown.
 
 from __future__ import annotations
 
+import re
 import sys
 from pathlib import Path
+from typing import Any
 
 from PySide6.QtCore import QCoreApplication, QLocale, QTranslator
 
@@ -41,6 +43,7 @@ def install(lang: str) -> str:
     for t in _installed:
         app.removeTranslator(t)
     _installed.clear()
+    _cache.clear()
     if lang != "en":
         t = QTranslator(app)
         if t.load(str(translations_dir() / f"er50hmi_{lang}.qm")):
@@ -56,42 +59,264 @@ def install(lang: str) -> str:
 
 
 def reason_text(text: str) -> str:
-    """A core message (guard reason, refusal) in the current language where known."""
-    if not text:
+    """A core message (guard reason, refusal) in the current language where known.
+
+    Exact texts are looked up in the ``core`` context; a formatted reason (the
+    guards' f-strings, e.g. "J2 is at its range limit 150 deg: ...") is matched
+    against the templates of :func:`core_templates` and its values put back into the
+    translated template; "a: b" joins of known parts (the executor's refusals) are
+    translated part by part. Unknown texts are shown as they are."""
+    if not text or not _installed:
         return text
-    return QCoreApplication.translate(CORE_CONTEXT, text)
+    hit = _cache.get(text)
+    if hit is not None:
+        return hit
+    out = _translate_core(text)
+    if len(_cache) > 4096:
+        _cache.clear()
+    _cache[text] = out
+    return out
 
 
-def core_strings() -> list[str]:
-    """The literal reasons of the guards and executor controls, for the ``core`` context."""
-    import ast
+_cache: dict[str, str] = {}
 
+
+def _tr_core(text: str) -> str | None:
+    out = QCoreApplication.translate(CORE_CONTEXT, text)
+    return out if out != text else None
+
+
+def _translate_core(text: str) -> str:
+    out = _tr_core(text)
+    if out is not None:
+        return out
+    for template, rx in _template_patterns():
+        m = rx.fullmatch(text)
+        if m is None:
+            continue
+        tr = _tr_core(template)
+        if tr is None:
+            break
+        try:
+            return tr.format(*(reason_text(g) for g in m.groups()))
+        except (IndexError, KeyError, ValueError):
+            break
+    if ": " in text:
+        head, tail = text.split(": ", 1)
+        a, b = _tr_core(head), reason_text(tail)
+        if a is not None and b != tail:
+            return f"{a}：{b}"
+    return text
+
+
+def _sources() -> list[Path]:
     import er50hmi.motion.guards as g
     import er50hmi.program.executor as ex
 
+    return [Path(g.__file__ or ""), Path(ex.__file__ or ""),
+            Path(__file__).with_name("controller.py")]
+
+
+def _reason_args(tree: Any) -> list[Any]:
+    """The last positional argument of every ``_no(...)`` / ``Verdict(...)`` call."""
+    import ast
+
+    return [node.args[-1] for node in ast.walk(tree)
+            if isinstance(node, ast.Call) and getattr(node.func, "id", "") in ("_no", "Verdict")
+            and node.args]
+
+
+def core_strings() -> list[str]:
+    """The literal reasons of the guards and executor controls (and the controller's
+    "not connected" verdicts), for the ``core`` context."""
+    import ast
+
     found: list[str] = []
-    for mod in (g, ex):
-        tree = ast.parse(Path(mod.__file__ or "").read_text(encoding="utf-8"))
-        for node in ast.walk(tree):
-            if (isinstance(node, ast.Call) and getattr(node.func, "id", "") in ("_no", "Verdict")
-                    and node.args and isinstance(node.args[-1], ast.Constant)
-                    and isinstance(node.args[-1].value, str) and node.args[-1].value
-                    and node.args[-1].value not in found):
-                found.append(node.args[-1].value)
+
+    def add(value: object) -> None:
+        if isinstance(value, str) and value and value not in found:
+            found.append(value)
+
+    for path in _sources():
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+        for arg in _reason_args(tree):
+            if isinstance(arg, ast.Constant):
+                add(arg.value)
+        if path.name == "executor.py":
+            # refusal() joins a state text and the way out: "the program is paused: stop
+            # it first"; both halves are translated on their own.
+            for node in ast.walk(tree):
+                if isinstance(node, ast.Assign) and any(
+                        getattr(t, "id", "") == "_STATE_TEXT" for t in node.targets):
+                    for v in getattr(node.value, "values", []):
+                        add(getattr(v, "value", None))
+                if isinstance(node, ast.FunctionDef) and node.name == "refusal":
+                    for sub in ast.walk(node):
+                        if isinstance(sub, ast.Assign) and isinstance(sub.value, ast.Constant):
+                            add(sub.value.value)
+                        if (isinstance(sub, ast.IfExp)
+                                and isinstance(sub.body, ast.Constant)
+                                and isinstance(sub.orelse, ast.Constant)):
+                            add(sub.body.value)
+                            add(sub.orelse.value)
     return found
 
 
-def main(argv: list[str]) -> int:
-    """``build``: compile the .ts files to .qm with pyside6-lrelease."""
+def core_templates() -> list[str]:
+    """The formatted reasons (f-strings) of the same sources as templates with ``{0}``,
+    ``{1}``, ... where the values go (a translation keeps the placeholders)."""
+    import ast
+
+    found: list[str] = []
+    for path in _sources():
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+        for arg in _reason_args(tree):
+            if not isinstance(arg, ast.JoinedStr):
+                continue
+            parts: list[str] = []
+            n = 0
+            for v in arg.values:
+                if isinstance(v, ast.Constant):
+                    parts.append(str(v.value).replace("{", "{{").replace("}", "}}"))
+                else:
+                    parts.append(f"{{{n}}}")
+                    n += 1
+            template = "".join(parts)
+            # Too little fixed text ("no {0} {1}") would match unrelated messages.
+            fixed = re.sub(r"\{\d+\}", "", template)
+            if n and template not in found and len(fixed.replace(" ", "")) >= 8:
+                found.append(template)
+    return found
+
+
+_patterns: list[tuple[str, re.Pattern[str]]] = []
+
+
+def _template_patterns() -> list[tuple[str, re.Pattern[str]]]:
+    if not _patterns:
+        # The most specific first: the longest fixed text.
+        for t in sorted(core_templates(), key=lambda t: -len(re.sub(r"\{\d+\}", "", t))):
+            pieces = re.split(r"(\{\d+\})", t)
+            rx = "".join("(.+?)" if re.fullmatch(r"\{\d+\}", p) else
+                         re.escape(p.replace("{{", "{").replace("}}", "}")) for p in pieces)
+            _patterns.append((t, re.compile(rx, re.DOTALL)))
+    return _patterns
+
+
+# ---- the .ts files -------------------------------------------------------------------------
+def hmi_sources() -> list[Path]:
+    """Every Python file of the HMI package (what lupdate scans)."""
+    return sorted(Path(__file__).resolve().parent.rglob("*.py"))
+
+
+def _read_ts(path: Path) -> dict[tuple[str, str], str]:
+    """(context, source) -> finished translation of a .ts file."""
+    import xml.etree.ElementTree as ET
+
+    if not path.is_file():
+        return {}
+    out: dict[tuple[str, str], str] = {}
+    for ctx in ET.parse(path).getroot().iter("context"):
+        name = ctx.findtext("name") or ""
+        for msg in ctx.iter("message"):
+            tr = msg.find("translation")
+            src = msg.findtext("source") or ""
+            if tr is not None and tr.text and tr.get("type") not in ("unfinished", "vanished",
+                                                                      "obsolete"):
+                out[(name, src)] = tr.text
+    return out
+
+
+def _write_core_context(path: Path, old: dict[tuple[str, str], str]) -> None:
+    """Replace the ``core`` context of ``path`` by the core reasons and templates, keeping
+    the translations they had (lupdate cannot see them: they are not ``tr()`` calls)."""
+    import xml.etree.ElementTree as ET
+
+    tree = ET.parse(path)
+    root = tree.getroot()
+    for ctx in list(root.iter("context")):
+        if ctx.findtext("name") == CORE_CONTEXT:
+            root.remove(ctx)
+    ctx = ET.SubElement(root, "context")
+    ET.SubElement(ctx, "name").text = CORE_CONTEXT
+    for src in core_strings() + core_templates():
+        msg = ET.SubElement(ctx, "message")
+        ET.SubElement(msg, "source").text = src
+        tr = ET.SubElement(msg, "translation")
+        text = old.get((CORE_CONTEXT, src))
+        if text:
+            tr.text = text
+        else:
+            tr.set("type", "unfinished")
+    ET.indent(tree, space="    ")
+    body = ET.tostring(root, encoding="unicode")
+    path.write_text('<?xml version="1.0" encoding="utf-8"?>\n<!DOCTYPE TS>\n' + body + "\n",
+                    encoding="utf-8")
+
+
+def unfinished(path: Path) -> list[tuple[str, str]]:
+    """(context, source) of every message of ``path`` without a finished translation."""
+    import xml.etree.ElementTree as ET
+
+    out: list[tuple[str, str]] = []
+    for ctx in ET.parse(path).getroot().iter("context"):
+        name = ctx.findtext("name") or ""
+        for msg in ctx.iter("message"):
+            tr = msg.find("translation")
+            if tr is None or tr.get("type") == "unfinished" or not (tr.text or "").strip():
+                out.append((name, msg.findtext("source") or ""))
+    return out
+
+
+def _tool(name: str) -> str:
+    return str(Path(sys.executable).with_name(name))
+
+
+def update() -> int:
+    """lupdate over the HMI's sources into every .ts (new strings unfinished, vanished ones
+    dropped), the ``core`` context regenerated, then the .qm files built; prints what is
+    left to translate. Returns the number of unfinished messages."""
     import subprocess
 
-    if argv[:1] != ["build"]:
-        print("usage: python -m er50hmi.hmi.i18n build", file=sys.stderr)
-        return 2
-    tool = Path(sys.executable).with_name("pyside6-lrelease")
+    root = Path(__file__).resolve().parents[2]
+    left = 0
+    for lang in LANGUAGES:
+        if lang == "en":
+            continue
+        ts = translations_dir() / f"er50hmi_{lang}.ts"
+        old = _read_ts(ts)
+        files = [str(p.relative_to(root)) for p in hmi_sources()]
+        subprocess.run([_tool("pyside6-lupdate"), *files, "-ts", str(ts), "-no-obsolete",
+                        "-locations", "none", "-target-language", lang], check=True, cwd=root)
+        _write_core_context(ts, old)
+        todo = unfinished(ts)
+        left += len(todo)
+        for ctx, src in todo:
+            print(f"unfinished {lang} [{ctx}] {src!r}")
+    build()
+    return left
+
+
+def build() -> None:
+    """Compile the .ts files to .qm with pyside6-lrelease."""
+    import subprocess
+
     for ts in sorted(translations_dir().glob("*.ts")):
-        subprocess.run([str(tool), str(ts), "-qm", str(ts.with_suffix(".qm"))], check=True)
-    return 0
+        subprocess.run([_tool("pyside6-lrelease"), str(ts), "-qm", str(ts.with_suffix(".qm"))],
+                       check=True)
+
+
+def main(argv: list[str]) -> int:
+    """``update``: lupdate + the core context + build, listing what is left to translate;
+    ``build``: compile the .ts files to .qm."""
+    if argv[:1] == ["build"]:
+        build()
+        return 0
+    if argv[:1] == ["update"]:
+        update()
+        return 0
+    print("usage: python -m er50hmi.hmi.i18n update|build", file=sys.stderr)
+    return 2
 
 
 if __name__ == "__main__":

@@ -34,7 +34,15 @@ from PySide6.QtCore import QObject, QRunnable, Qt, QThreadPool, QTimer, Signal
 from er50hmi.motion import commands as c
 from er50hmi.motion.cell import Cell, ControllerLost
 from er50hmi.motion.guards import Verdict
-from er50hmi.motion.status import Event, EventCode, Reply, ReplyKind, Severity, Status
+from er50hmi.motion.status import (
+    Event,
+    EventCode,
+    GroupState,
+    Reply,
+    ReplyKind,
+    Severity,
+    Status,
+)
 
 REFRESH_HZ = 60.0
 TICK_HISTORY = 600
@@ -174,9 +182,12 @@ class CellController(QObject):
             if cell.holding:
                 cell.hold_to_run(False)
             st = cell.status()
-            if st.moving and not st.estop_latched:
+            if (st.moving or st.queued) and not st.estop_latched:
                 cell.send(c.Stop())
-            if st.powered:
+                # Power off is refused while braking: wait for the stop on the path.
+                cell.wait_until(lambda s: not s.active_command and s.group_state not in (
+                    GroupState.MOVING, GroupState.HOMING), timeout_s=timeout_s / 2)
+            if cell.status().powered:
                 cell.send(c.Power(on=False))
                 cell.wait_until(lambda s: not s.powered, timeout_s=3.0)
         except Exception:

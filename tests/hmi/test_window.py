@@ -24,9 +24,10 @@ def test_home_is_hold_to_run_in_manual(hmi):
     hmi.wait_status(lambda s: s.moving, 3, "homing starts")
     hmi.settle(0.3)
     hmi.qtbot.mouseRelease(home, Qt.MouseButton.LeftButton)
-    st = hmi.wait_status(lambda s: s.paused or not s.moving, 3, "release pauses Home")
+    st = hmi.wait_status(lambda s: s.paused and not any(s.cmd_joint_vel_deg_s), 3,
+                         "release pauses Home at standstill")
     j1 = st.joints_deg[0]
-    assert 0.0 < j1 < 10.0
+    assert 0.0 < j1 < 10.0, f"J1 {j1} after release: Home should have moved part of the way"
     hmi.settle(0.3)
     assert abs(hmi.status.joints_deg[0] - j1) < 0.5   # stays paused
 
@@ -37,8 +38,102 @@ def test_estop_key_latches_from_any_focus(hmi):
     hmi.qtbot.keyClick(hmi.window.nav, Qt.Key.Key_F12)
     hmi.wait_status(lambda s: s.estop_latched, 3, "e-stop latched")
     hmi.wait(lambda: hmi.window.safety.estop.property("latched") is True, 2, "latched look")
+    hmi.wait_status(lambda s: not s.powered, 5, "the drives off after the e-stop ramp")
+    hmi.settle(0.1)
     assert not hmi.window.safety.power.isEnabled()
     assert "reset" in hmi.window.safety.power.toolTip().lower()
     hmi.qtbot.mouseClick(hmi.window.safety.reset, Qt.MouseButton.LeftButton)
     st = hmi.wait_status(lambda s: not s.estop_latched, 5, "reset")
     assert not st.moving
+
+
+def test_lost_controller_banner_disables_motion_and_reconnects(hmi):
+    hmi.power_on()
+    hmi.controller.cell.kill_motion_process()
+    hmi.wait(lambda: hmi.window.banner.isVisible(), 5, "the banner")
+    assert "Controller lost" in hmi.window.banner.text.text()
+    safety = hmi.window.safety
+    assert not safety.power.isEnabled() and "controller lost" in safety.power.toolTip()
+    assert not safety.home.isEnabled()
+    assert safety.estop.isEnabled()
+    hmi.qtbot.mouseClick(safety.estop, Qt.MouseButton.LeftButton)  # sent anyway, no crash
+    assert hmi.window.banner.retry_button.isVisible()
+    hmi.qtbot.mouseClick(hmi.window.banner.retry_button, Qt.MouseButton.LeftButton)
+    hmi.wait(lambda: hmi.controller.connected, 30, "the new motion process")
+    hmi.wait(lambda: not hmi.window.banner.isVisible(), 2, "the banner to go")
+    st = hmi.status
+    assert not st.powered and not st.moving   # a new controller never starts motion
+
+
+def test_frozen_motion_process_shows_not_responding(hmi):
+    import os
+    import signal
+
+    pid = hmi.controller.cell._proc.pid
+    os.kill(pid, signal.SIGSTOP)
+    try:
+        hmi.wait(lambda: hmi.window.banner.isVisible()
+                 and "not responding" in hmi.window.banner.text.text(), 5, "not responding")
+        assert not hmi.window.safety.power.isEnabled()
+        assert hmi.window.safety.estop.isEnabled()
+    finally:
+        os.kill(pid, signal.SIGCONT)
+    hmi.wait(lambda: not hmi.window.banner.isVisible(), 5, "responding again")
+    assert hmi.window.safety.power.isEnabled()
+
+
+def test_close_while_moving_asks_then_stops_and_powers_off(hmi):
+    from er50hmi.motion import commands as c
+
+    hmi.set_mode(c.OperatingMode.AUTOMATIC)
+    hmi.power_on()
+    hmi.controller.send(c.MoveJ(joints_deg=(90, 0, 0, 0, 30, 0), speed_percent=5))
+    hmi.wait_status(lambda s: s.moving, 3, "moving")
+    asked = []
+    hmi.window.confirm_close = lambda: asked.append(1) or False
+    hmi.window.close()
+    assert asked and hmi.window.isVisible() and hmi.status.moving   # refused: still running
+    cell = hmi.controller.cell
+    proc = cell._proc
+    hmi.window.confirm_close = lambda: True
+    hmi.window.close()
+    assert not hmi.window.isVisible()
+    proc.join(10)
+    assert not proc.is_alive()   # the motion process ended
+    # It stopped on the path and switched off before ending (the last snapshot it wrote).
+    last = cell._last_status
+    assert not last.powered and last.joints_deg[0] < 89
+
+
+def test_window_remembers_page_and_geometry(qtbot, tmp_path):
+    from tests.hmi.conftest import make_hmi
+
+    gen = make_hmi(qtbot, tmp_path)
+    h = next(gen)
+    h.window.show_page("frames")
+    from PySide6.QtCore import QSize
+
+    h.window.resize(h.window.minimumSizeHint().expandedTo(QSize(1300, 850)) + QSize(40, 30))
+    size = h.window.size()
+    gen.close()
+    gen = make_hmi(qtbot, tmp_path)
+    h = next(gen)
+    try:
+        assert h.window.current_page.key == "frames"
+        assert h.window.size() == size
+    finally:
+        gen.close()
+
+
+def test_background_jobs_and_posts_answer_on_the_gui_thread(hmi):
+    import threading
+
+    gui = threading.get_ident()
+    seen = []
+    hmi.controller.run_in_background(lambda: threading.get_ident(),
+                                     lambda worker: seen.append(("done", worker, threading.get_ident())))
+    threading.Thread(target=lambda: hmi.controller.post(
+        lambda: seen.append(("post", 0, threading.get_ident())))).start()
+    hmi.wait(lambda: len(seen) == 2, 5, "both callbacks")
+    assert all(t == gui for _, _, t in seen)
+    assert next(w for k, w, _ in seen if k == "done") != gui

@@ -18,7 +18,7 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 from PySide6.QtCore import QEvent, QObject, Signal
-from PySide6.QtGui import QKeyEvent, QKeySequence
+from PySide6.QtGui import QFont, QFontMetrics, QKeyEvent, QKeySequence
 from PySide6.QtWidgets import (
     QAbstractSpinBox,
     QApplication,
@@ -141,6 +141,10 @@ class StepBar(QWidget):
     def retranslate(self) -> None:
         self.label.setText(self.tr("Jog"))
         self.continuous.setText(self.tr("Continuous"))
+        bold = QFont(self.continuous.font())
+        bold.setBold(True)   # the checked look is bold: keep room for it
+        self.continuous.setMinimumWidth(
+            QFontMetrics(bold).horizontalAdvance(self.continuous.text()) + 30)
         self.continuous.setToolTip(self.tr("Move while the button is held"))
         for step, b in self.buttons.items():
             b.setToolTip(self.tr("One step of {0} {1} per press (hold until it is done)")

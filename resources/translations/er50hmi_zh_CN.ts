@@ -1,0 +1,1783 @@
+<?xml version="1.0" encoding="utf-8"?>
+<!DOCTYPE TS>
+<TS version="2.1" language="zh_CN">
+    <context>
+        <name>Banner</name>
+        <message>
+            <source>Reconnect</source>
+            <translation>重新连接</translation>
+        </message>
+        <message>
+            <source>Connecting to the motion controller… Motion controls are disabled until it is up.</source>
+            <translation>正在连接运动控制器… 连接成功前，运动控制不可用。</translation>
+        </message>
+        <message>
+            <source>Controller not responding: no new status from the motion process. Motion controls are disabled; the emergency stop is still sent. If this lasts more than a few seconds, press the emergency stop and check the cell PC.</source>
+            <translation>控制器无响应：运动进程没有新的状态。运动控制已禁用；急停仍会发送。若持续数秒以上，请按下急停并检查工作站电脑。</translation>
+        </message>
+        <message>
+            <source>Controller lost: the motion process ended ({0}). Motion has stopped. Press Reconnect to start it again; the robot will not move until you power on.</source>
+            <translation>控制器丢失：运动进程已结束（{0}）。运动已停止。按“重新连接”重新启动；上电之前机器人不会运动。</translation>
+        </message>
+        <message>
+            <source>No motion controller: {0}. Check the robot file and cell settings, then press Reconnect.</source>
+            <translation>没有运动控制器：{0}。请检查机器人文件和工作站设置，然后按“重新连接”。</translation>
+        </message>
+    </context>
+    <context>
+        <name>CartesianJogPage</name>
+        <message>
+            <source>Jog (Cartesian)</source>
+            <translation>笛卡尔点动</translation>
+        </message>
+        <message>
+            <source>TCP</source>
+            <translation>TCP</translation>
+        </message>
+        <message>
+            <source>Frame</source>
+            <translation>坐标系</translation>
+        </message>
+        <message>
+            <source>The frame whose axes the Cartesian jog follows</source>
+            <translation>笛卡尔点动所沿的坐标系</translation>
+        </message>
+        <message>
+            <source>Go to Jog (joint)</source>
+            <translation>转到关节点动</translation>
+        </message>
+        <message>
+            <source>Open the joint jog page (the way out named here)</source>
+            <translation>打开关节点动页面（按此处提示解除）</translation>
+        </message>
+        <message>
+            <source>In base</source>
+            <translation>基坐标系下</translation>
+        </message>
+        <message>
+            <source>Keyboard jog: {0} (hold the key)</source>
+            <translation>键盘点动：{0}（按住按键）</translation>
+        </message>
+        <message>
+            <source>Last jog: {0}</source>
+            <translation>上次点动：{0}</translation>
+        </message>
+        <message>
+            <source>base</source>
+            <translation>基坐标系</translation>
+        </message>
+        <message>
+            <source>tool</source>
+            <translation>工具坐标系</translation>
+        </message>
+        <message>
+            <source>key released</source>
+            <translation>按键已松开</translation>
+        </message>
+        <message>
+            <source>the window lost focus</source>
+            <translation>窗口失去焦点</translation>
+        </message>
+        <message>
+            <source>the page was left</source>
+            <translation>已离开本页</translation>
+        </message>
+        <message>
+            <source>In {0}</source>
+            <translation>{0} 下</translation>
+        </message>
+        <message>
+            <source>The TCP is the origin of the tool frame; the jog follows the tool's axes shown above</source>
+            <translation>TCP 是工具坐标系的原点；点动沿上方显示的工具坐标轴进行</translation>
+        </message>
+        <message>
+            <source>Jog axes in base:</source>
+            <translation>点动轴（基坐标系）：</translation>
+        </message>
+        <message>
+            <source>Press and hold to finish the paused step</source>
+            <translation>按住以完成已暂停的单步</translation>
+        </message>
+        <message>
+            <source>turn about {0} of {1} through the TCP</source>
+            <translation>绕 {1} 的 {0} 轴经 TCP 旋转</translation>
+        </message>
+        <message>
+            <source>move along {0} of {1}</source>
+            <translation>沿 {1} 的 {0} 轴移动</translation>
+        </message>
+        <message>
+            <source>Hold to {0}; release stops</source>
+            <translation>按住以{0}；松开即停</translation>
+        </message>
+        <message>
+            <source>deg</source>
+            <translation>度</translation>
+        </message>
+        <message>
+            <source>mm</source>
+            <translation>mm</translation>
+        </message>
+        <message>
+            <source>Hold to {0} by {1} {2}; release stops</source>
+            <translation>按住以{0} {1} {2}；松开即停</translation>
+        </message>
+        <message>
+            <source>AUTOMATIC: jog is refused ({0})</source>
+            <translation>自动模式：不允许点动（{0}）</translation>
+        </message>
+        <message>
+            <source>Jog locked: {0}</source>
+            <translation>点动已锁定：{0}</translation>
+        </message>
+    </context>
+    <context>
+        <name>CodeEditor</name>
+        <message>
+            <source>Breakpoint on a line without a statement: it never stops the program</source>
+            <translation>断点所在行没有语句：程序不会在此停止</translation>
+        </message>
+        <message>
+            <source>Breakpoint (click to remove)</source>
+            <translation>断点（单击删除）</translation>
+        </message>
+        <message>
+            <source>Click to set a breakpoint</source>
+            <translation>单击设置断点</translation>
+        </message>
+    </context>
+    <context>
+        <name>EventModel</name>
+        <message>
+            <source>{0} rejected: {1}</source>
+            <translation>{0} 被拒绝：{1}</translation>
+        </message>
+        <message>
+            <source>{0} failed: {1}</source>
+            <translation>{0} 失败：{1}</translation>
+        </message>
+        <message>
+            <source>Info</source>
+            <translation>信息</translation>
+        </message>
+        <message>
+            <source>Warning</source>
+            <translation>警告</translation>
+        </message>
+        <message>
+            <source>Error</source>
+            <translation>错误</translation>
+        </message>
+        <message>
+            <source>Time</source>
+            <translation>时间</translation>
+        </message>
+        <message>
+            <source>Severity</source>
+            <translation>级别</translation>
+        </message>
+        <message>
+            <source>Code</source>
+            <translation>代码</translation>
+        </message>
+        <message>
+            <source>Text</source>
+            <translation>内容</translation>
+        </message>
+    </context>
+    <context>
+        <name>EventsPage</name>
+        <message>
+            <source>Events</source>
+            <translation>事件</translation>
+        </message>
+        <message>
+            <source>Show:</source>
+            <translation>显示：</translation>
+        </message>
+        <message>
+            <source>Info</source>
+            <translation>信息</translation>
+        </message>
+        <message>
+            <source>Warning</source>
+            <translation>警告</translation>
+        </message>
+        <message>
+            <source>Error</source>
+            <translation>错误</translation>
+        </message>
+        <message>
+            <source>Filter by text or code…</source>
+            <translation>按内容或代码筛选…</translation>
+        </message>
+        <message>
+            <source>Copy</source>
+            <translation>复制</translation>
+        </message>
+        <message>
+            <source>Copy the selected events (or all shown) as text</source>
+            <translation>以文本复制所选事件（未选择时复制全部显示的事件）</translation>
+        </message>
+        <message>
+            <source>Export CSV…</source>
+            <translation>导出 CSV…</translation>
+        </message>
+        <message>
+            <source>Save the events shown to a CSV file</source>
+            <translation>将显示的事件保存为 CSV 文件</translation>
+        </message>
+        <message>
+            <source>Clear view</source>
+            <translation>清空列表</translation>
+        </message>
+        <message>
+            <source>Empty this list; the log keeps every event and new ones still appear</source>
+            <translation>清空此列表；日志仍保留所有事件，新事件照常显示</translation>
+        </message>
+        <message>
+            <source>{0} of {1} shown</source>
+            <translation>显示 {0} / {1} 条</translation>
+        </message>
+        <message>
+            <source>{0} events copied</source>
+            <translation>已复制 {0} 条事件</translation>
+        </message>
+        <message>
+            <source>Export events</source>
+            <translation>导出事件</translation>
+        </message>
+        <message>
+            <source>CSV files (*.csv)</source>
+            <translation>CSV 文件 (*.csv)</translation>
+        </message>
+        <message>
+            <source>Exporting…</source>
+            <translation>正在导出…</translation>
+        </message>
+        <message>
+            <source>{0} events exported to {1}</source>
+            <translation>已导出 {0} 条事件到 {1}</translation>
+        </message>
+        <message>
+            <source>Export failed: {0}</source>
+            <translation>导出失败：{0}</translation>
+        </message>
+        <message>
+            <source>View cleared at {0}; new events still appear</source>
+            <translation>列表已于 {0} 清空；新事件照常显示</translation>
+        </message>
+    </context>
+    <context>
+        <name>FindBar</name>
+        <message>
+            <source>Find:</source>
+            <translation>查找：</translation>
+        </message>
+        <message>
+            <source>Previous</source>
+            <translation>上一个</translation>
+        </message>
+        <message>
+            <source>Next</source>
+            <translation>下一个</translation>
+        </message>
+        <message>
+            <source>Match case</source>
+            <translation>区分大小写</translation>
+        </message>
+        <message>
+            <source>Close (Esc)</source>
+            <translation>关闭 (Esc)</translation>
+        </message>
+        <message>
+            <source>not found</source>
+            <translation>未找到</translation>
+        </message>
+    </context>
+    <context>
+        <name>FramesPage</name>
+        <message>
+            <source>Frames</source>
+            <translation>坐标系</translation>
+        </message>
+    </context>
+    <context>
+        <name>Header</name>
+        <message>
+            <source>Mode</source>
+            <translation>模式</translation>
+        </message>
+        <message>
+            <source>Speed</source>
+            <translation>速度</translation>
+        </message>
+        <message>
+            <source>Slow</source>
+            <translation>低速</translation>
+        </message>
+        <message>
+            <source>Middle</source>
+            <translation>中速</translation>
+        </message>
+        <message>
+            <source>High</source>
+            <translation>高速</translation>
+        </message>
+        <message>
+            <source>MANUAL</source>
+            <translation>手动</translation>
+        </message>
+        <message>
+            <source>AUTOMATIC</source>
+            <translation>自动</translation>
+        </message>
+        <message>
+            <source>No alarms</source>
+            <translation>无报警</translation>
+        </message>
+        <message>
+            <source>simulated cell</source>
+            <translation>仿真工作站</translation>
+        </message>
+        <message>
+            <source>EtherCAT</source>
+            <translation>EtherCAT</translation>
+        </message>
+        <message>
+            <source>connecting…</source>
+            <translation>正在连接…</translation>
+        </message>
+        <message>
+            <source>connected</source>
+            <translation>已连接</translation>
+        </message>
+        <message>
+            <source>not responding</source>
+            <translation>无响应</translation>
+        </message>
+        <message>
+            <source>controller lost</source>
+            <translation>控制器丢失</translation>
+        </message>
+        <message>
+            <source>no controller</source>
+            <translation>无控制器</translation>
+        </message>
+        <message>
+            <source>closed</source>
+            <translation>已关闭</translation>
+        </message>
+        <message>
+            <source>Power on</source>
+            <translation>上电</translation>
+        </message>
+        <message>
+            <source>Power off</source>
+            <translation>下电</translation>
+        </message>
+        <message>
+            <source>E-STOP</source>
+            <translation>急停</translation>
+        </message>
+        <message>
+            <source>paused</source>
+            <translation>已暂停</translation>
+        </message>
+        <message>
+            <source>Operating mode: MANUAL (250 mm/s, hold-to-run) or AUTOMATIC</source>
+            <translation>操作模式：手动（250 mm/s，按住运行）或自动</translation>
+        </message>
+        <message>
+            <source>Override {0:.0f} %</source>
+            <translation>倍率 {0:.0f} %</translation>
+        </message>
+        <message>
+            <source>Tool {0} · Frame {1}</source>
+            <translation>工具 {0} · 坐标系 {1}</translation>
+        </message>
+        <message>
+            <source>Cycle {0:.1f} ms · p99 {1:.0f} µs · overruns {2}</source>
+            <translation>周期 {0:.1f} ms · p99 {1:.0f} µs · 超时 {2} 次</translation>
+        </message>
+    </context>
+    <context>
+        <name>JogSession</name>
+        <message>
+            <source>No jog yet.</source>
+            <translation>尚未点动。</translation>
+        </message>
+        <message>
+            <source>another jog control was pressed</source>
+            <translation>按下了另一个点动按钮</translation>
+        </message>
+        <message>
+            <source>{0}: finishing the step (hold)…</source>
+            <translation>{0}：正在完成本步（请按住）…</translation>
+        </message>
+        <message>
+            <source>{0}: one step (hold until it is done)…</source>
+            <translation>{0}：单步（按住直到完成）…</translation>
+        </message>
+        <message>
+            <source>{0}: jogging (hold)…</source>
+            <translation>{0}：点动中（请按住）…</translation>
+        </message>
+        <message>
+            <source>released</source>
+            <translation>已松开</translation>
+        </message>
+        <message>
+            <source>{0}: stopping — {1}</source>
+            <translation>{0}：正在停止 — {1}</translation>
+        </message>
+        <message>
+            <source>{0} refused: {1}</source>
+            <translation>{0} 被拒绝：{1}</translation>
+        </message>
+        <message>
+            <source>{0} stopped: {1}</source>
+            <translation>{0} 已停止：{1}</translation>
+        </message>
+        <message>
+            <source>{0} stopped: emergency stop</source>
+            <translation>{0} 已停止：急停</translation>
+        </message>
+        <message>
+            <source>{0} stopped: the hold-to-run lease lapsed (the window did not respond in time); release and press again</source>
+            <translation>{0} 已停止：按住运行授权已失效（窗口未及时响应）；请松开后重新按下</translation>
+        </message>
+        <message>
+            <source>{0}: step done</source>
+            <translation>{0}：本步完成</translation>
+        </message>
+        <message>
+            <source>{0} stopped: error stop ({1})</source>
+            <translation>{0} 已停止：错误停止（{1}）</translation>
+        </message>
+        <message>
+            <source>{0}: step paused on its way ({1}); press {0} again to finish it, or Stop</source>
+            <translation>{0}：单步在途中暂停（{1}）；再次按 {0} 完成，或按“停止”</translation>
+        </message>
+        <message>
+            <source>the lease lapsed</source>
+            <translation>授权已失效</translation>
+        </message>
+        <message>
+            <source>{0} stopped: the motion controller is gone</source>
+            <translation>{0} 已停止：运动控制器已断开</translation>
+        </message>
+    </context>
+    <context>
+        <name>JointJogPage</name>
+        <message>
+            <source>Jog (joint)</source>
+            <translation>关节点动</translation>
+        </message>
+        <message>
+            <source>Joints</source>
+            <translation>关节</translation>
+        </message>
+        <message>
+            <source>Position in range (deg)</source>
+            <translation>行程内位置（度）</translation>
+        </message>
+        <message>
+            <source>Actual</source>
+            <translation>实际</translation>
+        </message>
+        <message>
+            <source>Commanded</source>
+            <translation>指令</translation>
+        </message>
+        <message>
+            <source>State</source>
+            <translation>状态</translation>
+        </message>
+        <message>
+            <source>Keyboard jog: {0} (hold the key)</source>
+            <translation>键盘点动：{0}（按住按键）</translation>
+        </message>
+        <message>
+            <source>Last jog: {0}</source>
+            <translation>上次点动：{0}</translation>
+        </message>
+        <message>
+            <source>key released</source>
+            <translation>按键已松开</translation>
+        </message>
+        <message>
+            <source>the window lost focus</source>
+            <translation>窗口失去焦点</translation>
+        </message>
+        <message>
+            <source>the page was left</source>
+            <translation>已离开本页</translation>
+        </message>
+        <message>
+            <source>J{0}: range {1:g} … {2:g} deg</source>
+            <translation>J{0}：行程 {1:g} … {2:g} 度</translation>
+        </message>
+        <message>
+            <source>J{0} PLCopen state: {1}</source>
+            <translation>J{0} PLCopen 状态：{1}</translation>
+        </message>
+        <message>
+            <source>Press and hold to finish the paused step</source>
+            <translation>按住以完成已暂停的单步</translation>
+        </message>
+        <message>
+            <source>Disabled</source>
+            <translation>未使能</translation>
+        </message>
+        <message>
+            <source>Standstill</source>
+            <translation>静止</translation>
+        </message>
+        <message>
+            <source>Homing</source>
+            <translation>回原点</translation>
+        </message>
+        <message>
+            <source>Discrete</source>
+            <translation>离散运动</translation>
+        </message>
+        <message>
+            <source>Continuous</source>
+            <translation>连续</translation>
+        </message>
+        <message>
+            <source>Stopping</source>
+            <translation>停止中</translation>
+        </message>
+        <message>
+            <source>Error</source>
+            <translation>错误</translation>
+        </message>
+        <message>
+            <source>Hold to jog J{0} {1}; release stops</source>
+            <translation>按住点动 J{0} {1}；松开即停</translation>
+        </message>
+        <message>
+            <source>Hold to move J{0} by {1}{2} deg; release stops</source>
+            <translation>按住使 J{0} 移动 {1}{2} 度；松开即停</translation>
+        </message>
+        <message>
+            <source>AUTOMATIC: jog is refused ({0})</source>
+            <translation>自动模式：不允许点动（{0}）</translation>
+        </message>
+        <message>
+            <source>Jog locked: {0}</source>
+            <translation>点动已锁定：{0}</translation>
+        </message>
+    </context>
+    <context>
+        <name>KeyCaptureEdit</name>
+        <message>
+            <source>Press a key… (Del clears, Esc cancels)</source>
+            <translation>请按一个键…（Del 清除，Esc 取消）</translation>
+        </message>
+    </context>
+    <context>
+        <name>MainWindow</name>
+        <message>
+            <source>er50hmi — EFORT ER50</source>
+            <translation>er50hmi — 埃夫特 ER50</translation>
+        </message>
+        <message>
+            <source>3D view</source>
+            <translation>三维视图</translation>
+        </message>
+        <message>
+            <source>Plots</source>
+            <translation>曲线</translation>
+        </message>
+        <message>
+            <source>Close er50hmi</source>
+            <translation>关闭 er50hmi</translation>
+        </message>
+        <message>
+            <source>The robot is moving. Stop it, switch the drives off and close?</source>
+            <translation>机器人正在运动。停止运动、驱动器下电并关闭吗？</translation>
+        </message>
+    </context>
+    <context>
+        <name>PlotsPanel</name>
+        <message>
+            <source>Export plots as CSV</source>
+            <translation>将曲线导出为 CSV</translation>
+        </message>
+        <message>
+            <source>CSV files (*.csv)</source>
+            <translation>CSV 文件 (*.csv)</translation>
+        </message>
+        <message>
+            <source>Export plots as PNG</source>
+            <translation>将曲线导出为 PNG</translation>
+        </message>
+        <message>
+            <source>PNG images (*.png)</source>
+            <translation>PNG 图像 (*.png)</translation>
+        </message>
+        <message>
+            <source>Saving {0}…</source>
+            <translation>正在保存 {0}…</translation>
+        </message>
+        <message>
+            <source>Saved {0}</source>
+            <translation>已保存 {0}</translation>
+        </message>
+        <message>
+            <source>Export failed: {0}</source>
+            <translation>导出失败：{0}</translation>
+        </message>
+        <message>
+            <source>Last</source>
+            <translation>最近</translation>
+        </message>
+        <message>
+            <source>{0} s</source>
+            <translation>{0} 秒</translation>
+        </message>
+        <message>
+            <source>Resume</source>
+            <translation>继续</translation>
+        </message>
+        <message>
+            <source>Pause</source>
+            <translation>暂停</translation>
+        </message>
+        <message>
+            <source>Freeze the plots (recording goes on)</source>
+            <translation>冻结曲线（记录继续）</translation>
+        </message>
+        <message>
+            <source>Export CSV</source>
+            <translation>导出 CSV</translation>
+        </message>
+        <message>
+            <source>Save the samples shown as a CSV file</source>
+            <translation>将显示的采样数据保存为 CSV 文件</translation>
+        </message>
+        <message>
+            <source>Export PNG</source>
+            <translation>导出 PNG</translation>
+        </message>
+        <message>
+            <source>Save the plots as an image</source>
+            <translation>将曲线保存为图像</translation>
+        </message>
+        <message>
+            <source>Joint position (deg)</source>
+            <translation>关节位置（度）</translation>
+        </message>
+        <message>
+            <source>Joint velocity (deg/s)</source>
+            <translation>关节速度（度/秒）</translation>
+        </message>
+        <message>
+            <source>TCP speed (mm/s)</source>
+            <translation>TCP 速度（mm/s）</translation>
+        </message>
+        <message>
+            <source>Following error (deg)</source>
+            <translation>跟随误差（度）</translation>
+        </message>
+        <message>
+            <source>t (s)</source>
+            <translation>t（秒）</translation>
+        </message>
+    </context>
+    <context>
+        <name>ProgramFiles</name>
+        <message>
+            <source>Programs folder</source>
+            <translation>程序文件夹</translation>
+        </message>
+        <message>
+            <source>Double-click a program to open it</source>
+            <translation>双击程序将其打开</translation>
+        </message>
+        <message>
+            <source>{0} (open)</source>
+            <translation>{0}（已打开）</translation>
+        </message>
+    </context>
+    <context>
+        <name>ProgramPage</name>
+        <message>
+            <source>Program</source>
+            <translation>程序</translation>
+        </message>
+    </context>
+    <context>
+        <name>RobotView</name>
+        <message>
+            <source>Fit</source>
+            <translation>适应窗口</translation>
+        </message>
+        <message>
+            <source>Show the whole robot, path and trace (or double-click the view)</source>
+            <translation>显示整个机器人、路径和轨迹（或双击视图）</translation>
+        </message>
+        <message>
+            <source>Iso</source>
+            <translation>等轴测</translation>
+        </message>
+        <message>
+            <source>Front</source>
+            <translation>前视</translation>
+        </message>
+        <message>
+            <source>Side</source>
+            <translation>侧视</translation>
+        </message>
+        <message>
+            <source>Top</source>
+            <translation>俯视</translation>
+        </message>
+        <message>
+            <source>View from this side, fitted</source>
+            <translation>从此方向观察并适应窗口</translation>
+        </message>
+        <message>
+            <source>Trace</source>
+            <translation>轨迹</translation>
+        </message>
+        <message>
+            <source>Show the path the TCP took</source>
+            <translation>显示 TCP 走过的路径</translation>
+        </message>
+        <message>
+            <source>Clear trace</source>
+            <translation>清除轨迹</translation>
+        </message>
+        <message>
+            <source>Drag: orbit · right-drag or Ctrl+drag: pan · wheel: zoom · double-click: fit</source>
+            <translation>拖动：旋转 · 右键拖动或 Ctrl+拖动：平移 · 滚轮：缩放 · 双击：适应窗口</translation>
+        </message>
+    </context>
+    <context>
+        <name>RunPanel</name>
+        <message>
+            <source>Compile</source>
+            <translation>编译</translation>
+        </message>
+        <message>
+            <source>Pause</source>
+            <translation>暂停</translation>
+        </message>
+        <message>
+            <source>Stop</source>
+            <translation>停止</translation>
+        </message>
+        <message>
+            <source>Reset</source>
+            <translation>复位</translation>
+        </message>
+        <message>
+            <source>Override</source>
+            <translation>倍率</translation>
+        </message>
+        <message>
+            <source>Program status</source>
+            <translation>程序状态</translation>
+        </message>
+        <message>
+            <source>State</source>
+            <translation>状态</translation>
+        </message>
+        <message>
+            <source>Line</source>
+            <translation>行</translation>
+        </message>
+        <message>
+            <source>Statement</source>
+            <translation>语句</translation>
+        </message>
+        <message>
+            <source>Progress</source>
+            <translation>进度</translation>
+        </message>
+        <message>
+            <source>Robot</source>
+            <translation>机器人</translation>
+        </message>
+        <message>
+            <source>Mode</source>
+            <translation>模式</translation>
+        </message>
+        <message>
+            <source>Tool / frame</source>
+            <translation>工具 / 坐标系</translation>
+        </message>
+        <message>
+            <source>Message</source>
+            <translation>消息</translation>
+        </message>
+        <message>
+            <source> (hold)</source>
+            <translation>（按住）</translation>
+        </message>
+        <message>
+            <source>Run</source>
+            <translation>运行</translation>
+        </message>
+        <message>
+            <source>Step</source>
+            <translation>单步</translation>
+        </message>
+        <message>
+            <source>Resume</source>
+            <translation>继续</translation>
+        </message>
+        <message>
+            <source>Run from cursor</source>
+            <translation>从光标处运行</translation>
+        </message>
+        <message>
+            <source> (paused)</source>
+            <translation>（已暂停）</translation>
+        </message>
+        <message>
+            <source>MANUAL</source>
+            <translation>手动</translation>
+        </message>
+        <message>
+            <source>AUTOMATIC</source>
+            <translation>自动</translation>
+        </message>
+        <message>
+            <source>No program compiled</source>
+            <translation>尚未编译程序</translation>
+        </message>
+        <message>
+            <source>Idle</source>
+            <translation>空闲</translation>
+        </message>
+        <message>
+            <source>Running</source>
+            <translation>运行中</translation>
+        </message>
+        <message>
+            <source>Stepping</source>
+            <translation>单步执行中</translation>
+        </message>
+        <message>
+            <source>Paused</source>
+            <translation>已暂停</translation>
+        </message>
+        <message>
+            <source>Stopped</source>
+            <translation>已停止</translation>
+        </message>
+        <message>
+            <source>Error</source>
+            <translation>错误</translation>
+        </message>
+        <message>
+            <source>{0} — {1}</source>
+            <translation>{0} — {1}</translation>
+        </message>
+    </context>
+    <context>
+        <name>SafetyPanel</name>
+        <message>
+            <source>Reset</source>
+            <translation>复位</translation>
+        </message>
+        <message>
+            <source>Stop</source>
+            <translation>停止</translation>
+        </message>
+        <message>
+            <source>Release stop</source>
+            <translation>解除停止</translation>
+        </message>
+        <message>
+            <source>EMERGENCY
+STOP
+(latched)</source>
+            <translation>急停
+（已锁定）</translation>
+        </message>
+        <message>
+            <source>EMERGENCY
+STOP</source>
+            <translation>急停</translation>
+        </message>
+        <message>
+            <source>Emergency stop (F12 or Pause key, from any page)</source>
+            <translation>急停（F12 或 Pause 键，在任何页面均有效）</translation>
+        </message>
+        <message>
+            <source>Clear the emergency stop or error (never moves the robot)</source>
+            <translation>清除急停或错误（不会使机器人运动）</translation>
+        </message>
+        <message>
+            <source>Power on</source>
+            <translation>上电</translation>
+        </message>
+        <message>
+            <source>Power off</source>
+            <translation>下电</translation>
+        </message>
+        <message>
+            <source>Switch the drives on</source>
+            <translation>驱动器上电</translation>
+        </message>
+        <message>
+            <source>Switch the drives off</source>
+            <translation>驱动器下电</translation>
+        </message>
+        <message>
+            <source>Home (hold)</source>
+            <translation>回原点（按住）</translation>
+        </message>
+        <message>
+            <source>Home</source>
+            <translation>回原点</translation>
+        </message>
+        <message>
+            <source>Move to the home position</source>
+            <translation>移动到原点位置</translation>
+        </message>
+        <message>
+            <source> (hold to move; release stops)</source>
+            <translation>（按住运动；松开即停）</translation>
+        </message>
+        <message>
+            <source>Controlled stop on the path</source>
+            <translation>沿路径受控停止</translation>
+        </message>
+    </context>
+    <context>
+        <name>SettingsPage</name>
+        <message>
+            <source>Settings</source>
+            <translation>设置</translation>
+        </message>
+        <message>
+            <source>Language</source>
+            <translation>语言</translation>
+        </message>
+        <message>
+            <source>Language of the HMI</source>
+            <translation>界面语言</translation>
+        </message>
+        <message>
+            <source>Applies at once and is kept for the next start</source>
+            <translation>立即生效，并在下次启动时保留</translation>
+        </message>
+        <message>
+            <source>Programs folder</source>
+            <translation>程序文件夹</translation>
+        </message>
+        <message>
+            <source>Choose…</source>
+            <translation>选择…</translation>
+        </message>
+        <message>
+            <source>Default</source>
+            <translation>默认</translation>
+        </message>
+        <message>
+            <source>Use the default programs folder</source>
+            <translation>使用默认程序文件夹</translation>
+        </message>
+        <message>
+            <source>Drive bus</source>
+            <translation>驱动总线</translation>
+        </message>
+        <message>
+            <source>Simulated cell (sim)</source>
+            <translation>仿真工作站 (sim)</translation>
+        </message>
+        <message>
+            <source>EtherCAT — not available</source>
+            <translation>EtherCAT — 不可用</translation>
+        </message>
+        <message>
+            <source>EtherCAT is not available in this version: its drive backend (pysoem) is not part of er50hmi yet. The cell runs on the simulated drives.</source>
+            <translation>此版本不支持 EtherCAT：其驱动后端（pysoem）尚未包含在 er50hmi 中。工作站运行在仿真驱动器上。</translation>
+        </message>
+        <message>
+            <source>Set on the command line (--bus); start er50hmi without --bus to choose it here.</source>
+            <translation>已在命令行中设置（--bus）；不带 --bus 启动 er50hmi 才能在此选择。</translation>
+        </message>
+        <message>
+            <source>Chosen on the command line.</source>
+            <translation>已在命令行中选择。</translation>
+        </message>
+        <message>
+            <source>The drive bus the motion controller uses</source>
+            <translation>运动控制器使用的驱动总线</translation>
+        </message>
+        <message>
+            <source>Cell</source>
+            <translation>工作站</translation>
+        </message>
+        <message>
+            <source>Robot file</source>
+            <translation>机器人文件</translation>
+        </message>
+        <message>
+            <source>Robot model</source>
+            <translation>机器人型号</translation>
+        </message>
+        <message>
+            <source>Cycle period</source>
+            <translation>控制周期</translation>
+        </message>
+        <message>
+            <source>Cell folder</source>
+            <translation>工作站文件夹</translation>
+        </message>
+        <message>
+            <source>Settings file</source>
+            <translation>设置文件</translation>
+        </message>
+        <message>
+            <source>Jog keys</source>
+            <translation>点动按键</translation>
+        </message>
+        <message>
+            <source>Keyboard jog on the jog pages: hold the key to jog, release to stop. Double-click a key cell (or Set key) and press the key; Del clears. No key is bound by default; F12 and Pause are the emergency stop.</source>
+            <translation>在点动页面用键盘点动：按住按键点动，松开即停。双击按键单元格（或点“设置按键”），然后按下按键；Del 清除。默认不绑定任何按键；F12 和 Pause 为急停键。</translation>
+        </message>
+        <message>
+            <source>Action</source>
+            <translation>动作</translation>
+        </message>
+        <message>
+            <source>Page</source>
+            <translation>页面</translation>
+        </message>
+        <message>
+            <source>Key</source>
+            <translation>按键</translation>
+        </message>
+        <message>
+            <source>Joint jog</source>
+            <translation>关节点动</translation>
+        </message>
+        <message>
+            <source>Cartesian jog</source>
+            <translation>笛卡尔点动</translation>
+        </message>
+        <message>
+            <source>Set key…</source>
+            <translation>设置按键…</translation>
+        </message>
+        <message>
+            <source>Clear key</source>
+            <translation>清除按键</translation>
+        </message>
+        <message>
+            <source>Clear all</source>
+            <translation>全部清除</translation>
+        </message>
+        <message>
+            <source>{0:g} ms</source>
+            <translation>{0:g} ms</translation>
+        </message>
+        <message>
+            <source>{0} is not a jog action</source>
+            <translation>{0} 不是点动动作</translation>
+        </message>
+        <message>
+            <source>{0} is not a key</source>
+            <translation>{0} 不是按键</translation>
+        </message>
+        <message>
+            <source>{0} is the emergency stop key</source>
+            <translation>{0} 是急停键</translation>
+        </message>
+        <message>
+            <source>{0} is needed to move between and press the controls</source>
+            <translation>{0} 用于切换和按下控件，不能占用</translation>
+        </message>
+        <message>
+            <source>{0} is already the key of {1}: clear it there first</source>
+            <translation>{0} 已是 {1} 的按键：请先在那里清除</translation>
+        </message>
+        <message>
+            <source>Key not set: {0}</source>
+            <translation>未设置按键：{0}</translation>
+        </message>
+        <message>
+            <source>(none)</source>
+            <translation>（无）</translation>
+        </message>
+        <message>
+            <source>no folder given</source>
+            <translation>未指定文件夹</translation>
+        </message>
+        <message>
+            <source>{0} does not exist</source>
+            <translation>{0} 不存在</translation>
+        </message>
+        <message>
+            <source>{0} is not a folder</source>
+            <translation>{0} 不是文件夹</translation>
+        </message>
+        <message>
+            <source>{0} cannot be written</source>
+            <translation>{0} 无法写入</translation>
+        </message>
+        <message>
+            <source>Folder not changed: {0}</source>
+            <translation>文件夹未更改：{0}</translation>
+        </message>
+        <message>
+            <source>In use now: {0} (given on the command line with --dir). The folder above is used when er50hmi starts without --dir.</source>
+            <translation>当前使用：{0}（由命令行 --dir 指定）。不带 --dir 启动 er50hmi 时使用上面的文件夹。</translation>
+        </message>
+        <message>
+            <source>In use now.</source>
+            <translation>当前正在使用。</translation>
+        </message>
+        <message>
+            <source>Used from the next start of er50hmi (open programs stay where they are). In use now: {0}</source>
+            <translation>下次启动 er50hmi 时生效（已打开的程序保持原位置）。当前使用：{0}</translation>
+        </message>
+    </context>
+    <context>
+        <name>SpeedModeBar</name>
+        <message>
+            <source>Speed</source>
+            <translation>速度</translation>
+        </message>
+        <message>
+            <source>Slow</source>
+            <translation>低速</translation>
+        </message>
+        <message>
+            <source>Middle</source>
+            <translation>中速</translation>
+        </message>
+        <message>
+            <source>High</source>
+            <translation>高速</translation>
+        </message>
+        <message>
+            <source>Jog speed mode (MANUAL caps the TCP at 250 mm/s)</source>
+            <translation>点动速度档（手动模式下 TCP 限速 250 mm/s）</translation>
+        </message>
+    </context>
+    <context>
+        <name>StepBar</name>
+        <message>
+            <source>Jog</source>
+            <translation>点动</translation>
+        </message>
+        <message>
+            <source>Continuous</source>
+            <translation>连续</translation>
+        </message>
+        <message>
+            <source>Move while the button is held</source>
+            <translation>按住按钮时运动</translation>
+        </message>
+        <message>
+            <source>One step of {0} {1} per press (hold until it is done)</source>
+            <translation>每按一次移动 {0} {1}（按住直到完成）</translation>
+        </message>
+        <message>
+            <source>deg</source>
+            <translation>度</translation>
+        </message>
+        <message>
+            <source>mm / deg</source>
+            <translation>mm / 度</translation>
+        </message>
+    </context>
+    <context>
+        <name>TeachPage</name>
+        <message>
+            <source>Teach</source>
+            <translation>示教</translation>
+        </message>
+        <message>
+            <source>No program is open. Open or create one on the Program page; its points appear here.</source>
+            <translation>没有打开的程序。请在“程序”页面打开或新建程序；其点位将显示在这里。</translation>
+        </message>
+        <message>
+            <source>Go to the Program page</source>
+            <translation>转到“程序”页面</translation>
+        </message>
+        <message>
+            <source>Undo</source>
+            <translation>撤销</translation>
+        </message>
+        <message>
+            <source>Redo</source>
+            <translation>重做</translation>
+        </message>
+        <message>
+            <source>Save</source>
+            <translation>保存</translation>
+        </message>
+        <message>
+            <source>Save the program (the same atomic save as the editor)</source>
+            <translation>保存程序（与编辑器相同的原子保存）</translation>
+        </message>
+        <message>
+            <source>Name</source>
+            <translation>名称</translation>
+        </message>
+        <message>
+            <source>Tool</source>
+            <translation>工具</translation>
+        </message>
+        <message>
+            <source>Configuration</source>
+            <translation>姿态配置</translation>
+        </message>
+        <message>
+            <source>Record</source>
+            <translation>记录</translation>
+        </message>
+        <message>
+            <source>Insert before</source>
+            <translation>在前插入</translation>
+        </message>
+        <message>
+            <source>Insert after</source>
+            <translation>在后插入</translation>
+        </message>
+        <message>
+            <source>Rename…</source>
+            <translation>重命名…</translation>
+        </message>
+        <message>
+            <source>Delete</source>
+            <translation>删除</translation>
+        </message>
+        <message>
+            <source>Record the current pose (actual joints, active tool) as a new point</source>
+            <translation>将当前位姿（实际关节角、当前工具）记录为新点位</translation>
+        </message>
+        <message>
+            <source>Record the current pose as a new point before the selected one</source>
+            <translation>将当前位姿记录为新点位，插入到所选点位之前</translation>
+        </message>
+        <message>
+            <source>Record the current pose as a new point after the selected one</source>
+            <translation>将当前位姿记录为新点位，插入到所选点位之后</translation>
+        </message>
+        <message>
+            <source>Rename the selected point and every line using it</source>
+            <translation>重命名所选点位及所有使用它的程序行</translation>
+        </message>
+        <message>
+            <source>Delete the selected point (refused while it is used)</source>
+            <translation>删除所选点位（仍被使用时拒绝）</translation>
+        </message>
+        <message>
+            <source>Speed</source>
+            <translation>速度</translation>
+        </message>
+        <message>
+            <source>Program lines from the selected points</source>
+            <translation>由所选点位生成程序行</translation>
+        </message>
+        <message>
+            <source>Insert at cursor</source>
+            <translation>在光标处插入</translation>
+        </message>
+        <message>
+            <source>Insert the line(s) at the editor's cursor</source>
+            <translation>在编辑器光标处插入程序行</translation>
+        </message>
+        <message>
+            <source>Program: {0}{1} — {2} points</source>
+            <translation>程序：{0}{1} — {2} 个点位</translation>
+        </message>
+        <message>
+            <source>line {0}</source>
+            <translation>第 {0} 行</translation>
+        </message>
+        <message>
+            <source>(pose only)</source>
+            <translation>（仅位姿）</translation>
+        </message>
+        <message>
+            <source>Not recorded: {0}</source>
+            <translation>未记录：{0}</translation>
+        </message>
+        <message>
+            <source>Recorded {0} (tool {1})</source>
+            <translation>已记录 {0}（工具 {1}）</translation>
+        </message>
+        <message>
+            <source>Not deleted: {0}</source>
+            <translation>未删除：{0}</translation>
+        </message>
+        <message>
+            <source>Deleted {0}</source>
+            <translation>已删除 {0}</translation>
+        </message>
+        <message>
+            <source>Rename point</source>
+            <translation>重命名点位</translation>
+        </message>
+        <message>
+            <source>New name for {0} (its uses are renamed too):</source>
+            <translation>{0} 的新名称（所有引用也会一并重命名）：</translation>
+        </message>
+        <message>
+            <source>Not renamed: {0}</source>
+            <translation>未重命名：{0}</translation>
+        </message>
+        <message>
+            <source>Renamed {0} to {1}</source>
+            <translation>已将 {0} 重命名为 {1}</translation>
+        </message>
+        <message>
+            <source>Refused: {0}</source>
+            <translation>已拒绝：{0}</translation>
+        </message>
+        <message>
+            <source>{0} changed</source>
+            <translation>{0} 已更改</translation>
+        </message>
+        <message>
+            <source>Not saved: {0}</source>
+            <translation>未保存：{0}</translation>
+        </message>
+        <message>
+            <source>Saved {0}</source>
+            <translation>已保存 {0}</translation>
+        </message>
+        <message>
+            <source>Cannot move: {0}</source>
+            <translation>无法移动：{0}</translation>
+        </message>
+        <message>
+            <source>Moving to {0}</source>
+            <translation>正在移动到 {0}</translation>
+        </message>
+        <message>
+            <source>No line: {0}</source>
+            <translation>未生成程序行：{0}</translation>
+        </message>
+        <message>
+            <source>Inserted {0} line(s) at the editor's cursor</source>
+            <translation>已在编辑器光标处插入 {0} 行</translation>
+        </message>
+        <message>
+            <source>Move to point (hold)</source>
+            <translation>移动到点位（按住）</translation>
+        </message>
+        <message>
+            <source>Move to point</source>
+            <translation>移动到点位</translation>
+        </message>
+        <message>
+            <source>MoveJ to the selected point's joints</source>
+            <translation>以 MoveJ 移动到所选点位的关节角</translation>
+        </message>
+        <message>
+            <source> (hold to move; release stops)</source>
+            <translation>（按住运动；松开即停）</translation>
+        </message>
+    </context>
+    <context>
+        <name>ToolCalibrationPanel</name>
+        <message>
+            <source>Tool name</source>
+            <translation>工具名称</translation>
+        </message>
+        <message>
+            <source>Largest residual allowed</source>
+            <translation>允许的最大残差</translation>
+        </message>
+        <message>
+            <source>Touch</source>
+            <translation>接触点</translation>
+        </message>
+        <message>
+            <source>Joints J1..J6 (°)</source>
+            <translation>关节 J1..J6（°）</translation>
+        </message>
+        <message>
+            <source>Residual</source>
+            <translation>残差</translation>
+        </message>
+        <message>
+            <source>Record touch</source>
+            <translation>记录接触点</translation>
+        </message>
+        <message>
+            <source>Remove touch</source>
+            <translation>删除接触点</translation>
+        </message>
+        <message>
+            <source>Start again</source>
+            <translation>重新开始</translation>
+        </message>
+        <message>
+            <source>Save tool</source>
+            <translation>保存工具</translation>
+        </message>
+        <message>
+            <source>Not recorded: {0}</source>
+            <translation>未记录：{0}</translation>
+        </message>
+        <message>
+            <source>The calibration failed: {0}</source>
+            <translation>标定失败：{0}</translation>
+        </message>
+        <message>
+            <source>Step 1 of {0}: fix a sharp reference tip in the cell. Jog the tool's tip onto it and press Record touch.</source>
+            <translation>第 1 步，共 {0} 步：在工作站中固定一个尖锐的参考尖点。将工具尖端点动到该尖点上，然后按“记录接触点”。</translation>
+        </message>
+        <message>
+            <source>Step {0} of {1}: touch the same tip again from a clearly different orientation (tilt the tool by 30° or more, about another axis each time), then press Record touch.</source>
+            <translation>第 {0} 步，共 {1} 步：以明显不同的姿态再次接触同一尖点（每次绕不同的轴将工具倾斜 30° 以上），然后按“记录接触点”。</translation>
+        </message>
+        <message>
+            <source>{0} touches recorded. Check the residuals; record more touches to improve the result, remove a bad one, or save the tool.</source>
+            <translation>已记录 {0} 个接触点。请检查残差；可记录更多接触点以改善结果、删除不良接触点，或保存工具。</translation>
+        </message>
+        <message>
+            <source>Computing…</source>
+            <translation>正在计算…</translation>
+        </message>
+        <message>
+            <source>TCP in the flange frame: x y z = {0} mm (tip at {1} mm in the base frame); largest residual {2:.3f} mm, rms {3:.3f} mm.</source>
+            <translation>法兰坐标系下的 TCP：x y z = {0} mm（尖点在基坐标系中的位置 {1} mm）；最大残差 {2:.3f} mm，均方根 {3:.3f} mm。</translation>
+        </message>
+        <message>
+            <source>Refused: {0}</source>
+            <translation>已拒绝：{0}</translation>
+        </message>
+        <message>
+            <source>Record the actual joints as a touch of the tip</source>
+            <translation>将实际关节角记录为一次尖点接触</translation>
+        </message>
+        <message>
+            <source>Save the tool in the cell folder and apply it to the controller</source>
+            <translation>将工具保存到工作站文件夹并应用到控制器</translation>
+        </message>
+        <message>
+            <source>Not saved: {0}</source>
+            <translation>未保存：{0}</translation>
+        </message>
+    </context>
+    <context>
+        <name>UserFrameCalibrationPanel</name>
+        <message>
+            <source>Frame name</source>
+            <translation>坐标系名称</translation>
+        </message>
+        <message>
+            <source>Record origin</source>
+            <translation>记录原点</translation>
+        </message>
+        <message>
+            <source>Record point on +x</source>
+            <translation>记录 +x 轴上的点</translation>
+        </message>
+        <message>
+            <source>Record point in the xy plane</source>
+            <translation>记录 xy 平面内的点</translation>
+        </message>
+        <message>
+            <source>Start again</source>
+            <translation>重新开始</translation>
+        </message>
+        <message>
+            <source>Save user frame</source>
+            <translation>保存用户坐标系</translation>
+        </message>
+        <message>
+            <source>Not recorded: {0}</source>
+            <translation>未记录：{0}</translation>
+        </message>
+        <message>
+            <source>the origin</source>
+            <translation>原点</translation>
+        </message>
+        <message>
+            <source>a point on the +x axis</source>
+            <translation>+x 轴上的一点</translation>
+        </message>
+        <message>
+            <source>a point in the xy plane (on the +y side)</source>
+            <translation>xy 平面内的一点（+y 一侧）</translation>
+        </message>
+        <message>
+            <source>Touch {0} with the TCP of the active tool ({1}) and press its button.</source>
+            <translation>用当前工具（{1}）的 TCP 接触{0}，然后按对应按钮。</translation>
+        </message>
+        <message>
+            <source>All three points recorded: check the result and save.</source>
+            <translation>三个点均已记录：请检查结果并保存。</translation>
+        </message>
+        <message>
+            <source>Frame pose x y z a b c = {0}; the x axis is {1:.1f} mm long, the xy point {2:.1f} mm off it.</source>
+            <translation>坐标系位姿 x y z a b c = {0}；x 轴长 {1:.1f} mm，xy 点距其 {2:.1f} mm。</translation>
+        </message>
+        <message>
+            <source>Refused: {0}</source>
+            <translation>已拒绝：{0}</translation>
+        </message>
+        <message>
+            <source>Record the TCP of the actual joints</source>
+            <translation>记录实际关节角对应的 TCP</translation>
+        </message>
+        <message>
+            <source>Save the frame in the cell folder and apply it to the controller</source>
+            <translation>将坐标系保存到工作站文件夹并应用到控制器</translation>
+        </message>
+        <message>
+            <source>Not saved: {0}</source>
+            <translation>未保存：{0}</translation>
+        </message>
+    </context>
+    <context>
+        <name>core</name>
+        <message>
+            <source>nothing to reset: no error</source>
+            <translation>无需复位：没有错误</translation>
+        </message>
+        <message>
+            <source>controller lost: the motion process is not running</source>
+            <translation>控制器丢失：运动进程未运行</translation>
+        </message>
+        <message>
+            <source>controller not responding: no new status from the motion process</source>
+            <translation>控制器无响应：运动进程没有新的状态</translation>
+        </message>
+        <message>
+            <source>emergency stop is latched: reset first</source>
+            <translation>急停已锁定：请先复位</translation>
+        </message>
+        <message>
+            <source>the robot is moving: stop it before switching the power off</source>
+            <translation>机器人正在运动：下电前请先停止</translation>
+        </message>
+        <message>
+            <source>the robot is braking: switch the power off when it stands still</source>
+            <translation>机器人正在制动：静止后再下电</translation>
+        </message>
+        <message>
+            <source>the drives are already off</source>
+            <translation>驱动器已经下电</translation>
+        </message>
+        <message>
+            <source>the robot is still braking: reset when it stands still and the drives are off</source>
+            <translation>机器人仍在制动：静止且驱动器下电后再复位</translation>
+        </message>
+        <message>
+            <source>the operating mode can only change at standstill</source>
+            <translation>只能在静止时切换操作模式</translation>
+        </message>
+        <message>
+            <source>the drives are not powered: switch the power on first</source>
+            <translation>驱动器未上电：请先上电</translation>
+        </message>
+        <message>
+            <source>a stop is active: release the stop first</source>
+            <translation>停止处于生效状态：请先解除停止</translation>
+        </message>
+        <message>
+            <source>jog is only allowed in MANUAL mode</source>
+            <translation>只有手动模式下才允许点动</translation>
+        </message>
+        <message>
+            <source>motion is queued: let it finish or stop it before jogging</source>
+            <translation>有运动在队列中：点动前请等待其完成或停止</translation>
+        </message>
+        <message>
+            <source>a jog is active: release it first</source>
+            <translation>正在点动：请先松开</translation>
+        </message>
+        <message>
+            <source>homing needs the group at standstill with no motion queued</source>
+            <translation>回原点需要机器人组静止且队列中没有运动</translation>
+        </message>
+        <message>
+            <source>the drives are not powered</source>
+            <translation>驱动器未上电</translation>
+        </message>
+        <message>
+            <source>the robot is in error stop</source>
+            <translation>机器人处于错误停止状态</translation>
+        </message>
+        <message>
+            <source>already paused</source>
+            <translation>已经暂停</translation>
+        </message>
+        <message>
+            <source>nothing is moving</source>
+            <translation>没有运动</translation>
+        </message>
+        <message>
+            <source>nothing is paused</source>
+            <translation>没有暂停的运动</translation>
+        </message>
+        <message>
+            <source>the tool can only change at standstill with no motion queued</source>
+            <translation>只能在静止且队列中没有运动时更换工具</translation>
+        </message>
+        <message>
+            <source>the jog frame cannot change during a jog</source>
+            <translation>点动过程中不能更改点动坐标系</translation>
+        </message>
+        <message>
+            <source>the active tool cannot change while moving</source>
+            <translation>运动中不能更改当前工具</translation>
+        </message>
+        <message>
+            <source>no stop is held</source>
+            <translation>没有保持的停止</translation>
+        </message>
+        <message>
+            <source>not recording</source>
+            <translation>未在记录</translation>
+        </message>
+        <message>
+            <source>switch the power off before changing the coupling compensation (the setpoints would jump)</source>
+            <translation>更改耦合补偿前请先下电（否则设定值会跳变）</translation>
+        </message>
+        <message>
+            <source>the drives are already on</source>
+            <translation>驱动器已经上电</translation>
+        </message>
+        <message>
+            <source>the program is not running</source>
+            <translation>程序未运行</translation>
+        </message>
+        <message>
+            <source>the program is running</source>
+            <translation>程序正在运行</translation>
+        </message>
+        <message>
+            <source>the program is paused</source>
+            <translation>程序已暂停</translation>
+        </message>
+        <message>
+            <source>the program is executing a step</source>
+            <translation>程序正在执行单步</translation>
+        </message>
+        <message>
+            <source>the program is stopped</source>
+            <translation>程序已停止</translation>
+        </message>
+        <message>
+            <source>the program stopped with an error</source>
+            <translation>程序因错误而停止</translation>
+        </message>
+        <message>
+            <source>pause or stop it first</source>
+            <translation>请先暂停或停止</translation>
+        </message>
+        <message>
+            <source>resume or stop it</source>
+            <translation>请继续或停止</translation>
+        </message>
+        <message>
+            <source>stop it first</source>
+            <translation>请先停止</translation>
+        </message>
+        <message>
+            <source>run or step it first</source>
+            <translation>请先运行或单步执行</translation>
+        </message>
+        <message>
+            <source>run it to continue where it stopped, or reset it</source>
+            <translation>运行以从停止处继续，或将其复位</translation>
+        </message>
+        <message>
+            <source>reset it, or run it again</source>
+            <translation>请复位，或重新运行</translation>
+        </message>
+        <message>
+            <source>connecting to the motion controller</source>
+            <translation>正在连接运动控制器</translation>
+        </message>
+        <message>
+            <source>the robot is in error stop ({0}): reset first</source>
+            <translation>机器人处于错误停止（{0}）：请先复位</translation>
+        </message>
+        <message>
+            <source>already in {0}</source>
+            <translation>已经处于 {0}</translation>
+        </message>
+        <message>
+            <source>jog needs the group at standstill (it is {0})</source>
+            <translation>点动需要机器人组静止（当前为 {0}）</translation>
+        </message>
+        <message>
+            <source>J{0} is at its range limit {1} deg: jog it the other way</source>
+            <translation>J{0} 已到达行程极限 {1} 度：请向反方向点动</translation>
+        </message>
+        <message>
+            <source>no axis {0}: axes are 1 to 6</source>
+            <translation>没有轴 {0}：轴号为 1 到 6</translation>
+        </message>
+        <message>
+            <source>no Cartesian axis {0}: use X, Y, Z, A, B or C</source>
+            <translation>没有笛卡尔轴 {0}：请使用 X、Y、Z、A、B 或 C</translation>
+        </message>
+        <message>
+            <source>jog step {0} is not one of {1}</source>
+            <translation>点动步长 {0} 不在 {1} 之中</translation>
+        </message>
+        <message>
+            <source>a {0} deg step would take J{1} past its range limit {2} deg</source>
+            <translation>{0} 度的步长会使 J{1} 超出行程极限 {2} 度</translation>
+        </message>
+        <message>
+            <source>motion is not allowed in {0}</source>
+            <translation>{0} 状态下不允许运动</translation>
+        </message>
+        <message>
+            <source>homing needs the group at standstill (it is {0})</source>
+            <translation>回原点需要机器人组静止（当前为 {0}）</translation>
+        </message>
+        <message>
+            <source>no tool {0} (known: {1})</source>
+            <translation>没有工具 {0}（已有：{1}）</translation>
+        </message>
+        <message>
+            <source>no frame {0} (known: {1})</source>
+            <translation>没有坐标系 {0}（已有：{1}）</translation>
+        </message>
+        <message>
+            <source>the active {0} {1} cannot be deleted while moving</source>
+            <translation>运动中不能删除当前的{0} {1}</translation>
+        </message>
+        <message>
+            <source>already recording to {0}</source>
+            <translation>已经在记录到 {0}</translation>
+        </message>
+        <message>
+            <source>the coupling compensation is already {0}</source>
+            <translation>耦合补偿已经是 {0}</translation>
+        </message>
+        <message>
+            <source>the robot is still braking: {0} when it stands</source>
+            <translation>机器人仍在制动：静止后再{0}</translation>
+        </message>
+        <message>
+            <source>MANUAL mode: hold the enabling (hold-to-run) switch to {0}</source>
+            <translation>手动模式：请按住使能（按住运行）开关以{0}</translation>
+        </message>
+        <message>
+            <source>line {0}'s motion is paused on its path: stop the program first, then run it from the start</source>
+            <translation>第 {0} 行的运动在路径上暂停：请先停止程序，然后从头运行</translation>
+        </message>
+        <message>
+            <source>line {0}'s motion is paused on its path: stop the program first, then run from line {1}</source>
+            <translation>第 {0} 行的运动在路径上暂停：请先停止程序，然后从第 {1} 行运行</translation>
+        </message>
+        <message>
+            <source>no motion controller: {0}</source>
+            <translation>没有运动控制器：{0}</translation>
+        </message>
+    </context>
+</TS>

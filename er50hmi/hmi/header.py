@@ -53,7 +53,6 @@ class Header(QFrame):
         ctl = ctx.controller
         grid = QGridLayout(self)
         grid.setContentsMargins(8, 4, 8, 4)
-        grid.setHorizontalSpacing(14)
         grid.setVerticalSpacing(2)
 
         self.connection = Lamp()
@@ -94,19 +93,28 @@ class Header(QFrame):
         self.alarm = QPushButton()
         self.alarm.setObjectName("lastAlarm")
         self.alarm.setFlat(True)
-        self.alarm.setSizePolicy(QSizePolicy.Policy.Expanding, QSizePolicy.Policy.Preferred)
+        # Ignored: a long alarm text must not widen the window (the full text is the
+        # tooltip and the event list).
+        self.alarm.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Preferred)
+        self.alarm.setMinimumWidth(120)
         self.alarm.clicked.connect(self.alarm_clicked)
         self._mode_label = QLabel()
         self._speed_label = QLabel()
 
-        row0 = [self.connection, self._mode_label, self.mode, self.power, self.group,
-                self._speed_label, speed_box, self.override, self.tool_frame]
-        for i, w in enumerate(row0):
-            grid.addWidget(w, 0, i)
-        grid.addWidget(self.cycle, 0, len(row0), 1, 1, Qt.AlignmentFlag.AlignRight)
-        grid.addWidget(self.tcp, 1, 0, 1, 6)
-        grid.addWidget(self.alarm, 1, 6, 1, len(row0) - 5)
-        grid.setColumnStretch(len(row0), 1)
+        # Three short rows rather than two long ones: the window fits a 1280 px screen.
+        rows = ([self.connection, self._mode_label, self.mode, self.power, self.group],
+                [self._speed_label, speed_box, self.override, self.tool_frame],
+                [self.tcp, self.cycle])
+        for r, row in enumerate(rows):
+            line = QHBoxLayout()
+            line.setSpacing(14)
+            for w in row:
+                line.addWidget(w)
+            if r == 0:
+                line.addWidget(self.alarm, 1)
+            else:
+                line.addStretch(1)
+            grid.addLayout(line, r, 0)
 
         ctl.status_changed.connect(self._on_status)
         ctl.connection_changed.connect(lambda _: self._on_status(ctl.status))
@@ -181,8 +189,10 @@ class Header(QFrame):
     def _on_event(self, ev: Event) -> None:
         if ev.severity is Severity.INFO:
             return
+        text = reason_text(ev.message)
         self.alarm.setText(("⚠ " if ev.severity is Severity.WARNING else "⛔ ")
-                           + reason_text(ev.message).splitlines()[0][:160])
+                           + (text.splitlines() or [""])[0][:160])
+        self.alarm.setToolTip(text[:2000])
         self.alarm.setProperty("severity", ev.severity.value)
         self.alarm.style().unpolish(self.alarm)
         self.alarm.style().polish(self.alarm)

@@ -26,6 +26,7 @@ from PySide6.QtWidgets import (
     QMainWindow,
     QMessageBox,
     QPushButton,
+    QScrollArea,
     QStackedWidget,
     QVBoxLayout,
     QWidget,
@@ -154,7 +155,13 @@ class MainWindow(QMainWindow):
         for cls in PAGE_CLASSES:
             page = cls(ctx)
             self.pages[cls.key] = page
-            self.stack.addWidget(page)
+            # Scrolled, so a small screen (1366 x 768) still shows every page whole.
+            scroll = QScrollArea()
+            scroll.setObjectName(f"scroll-{cls.key}")
+            scroll.setWidgetResizable(True)
+            scroll.setFrameShape(QFrame.Shape.NoFrame)
+            scroll.setWidget(page)
+            self.stack.addWidget(scroll)
             item = QListWidgetItem(page.title())
             item.setData(Qt.ItemDataRole.UserRole, cls.key)
             self.nav.addItem(item)
@@ -196,9 +203,7 @@ class MainWindow(QMainWindow):
 
     @property
     def current_page(self) -> Page:
-        w = self.stack.currentWidget()
-        assert isinstance(w, Page)
-        return w
+        return list(self.pages.values())[self.stack.currentIndex()]
 
     def _row_changed(self, row: int) -> None:
         self.release_holds()
@@ -249,13 +254,16 @@ class MainWindow(QMainWindow):
         if geo is not None:
             self.restoreGeometry(geo)
         else:
-            self.resize(1600, 980)
+            # First start on a cell PC: the whole screen (capped for very large ones).
+            screen = QApplication.primaryScreen()
+            avail = screen.availableGeometry() if screen is not None else QRect(0, 0, 1600, 1000)
+            self.resize(min(avail.width(), 1920), min(avail.height(), 1080))
         state = st.value("window/state")
         if state is not None:
             self.restoreState(state)
         else:
-            self.resizeDocks([self.view_dock], [560], Qt.Orientation.Horizontal)
-            self.resizeDocks([self.plots_dock], [260], Qt.Orientation.Vertical)
+            self.resizeDocks([self.view_dock], [460], Qt.Orientation.Horizontal)
+            self.resizeDocks([self.plots_dock], [250], Qt.Orientation.Vertical)
         self.show_page(str(st.value("window/page", "jog-joint")))
 
     def save_settings(self) -> None:

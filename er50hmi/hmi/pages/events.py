@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from PySide6.QtCore import (
+    QAbstractItemModel,
     QAbstractTableModel,
     QModelIndex,
     QObject,
@@ -54,6 +55,9 @@ MAX_ROWS = 50_000
 # Events arriving together are added as one batch after this delay (a flood of
 # events is one model insertion, not thousands).
 BATCH_MS = 50
+# The text filter applies this long after the last keystroke (one pass over the rows,
+# not one per character).
+FILTER_DELAY_MS = 200
 # An event time below this is the motion cycle's clock (seconds since the worker
 # started), not the wall clock: the arrival time is shown instead.
 _EPOCH_MIN = 1e9
@@ -64,6 +68,7 @@ _TEXT_COLORS = {Severity.INFO: QColor("#1f2a36"), Severity.WARNING: QColor("#7a5
                 Severity.ERROR: QColor("#b01010")}
 
 TIME, SEVERITY, CODE, TEXT = range(4)
+_SEVERITIES = tuple(Severity)
 _ROOT = QModelIndex()
 
 
@@ -75,6 +80,7 @@ class _Row:
     text: str = ""       # the message as shown (translated, first line)
     full: str = ""       # the whole message as shown (tooltip)
     needle: str = ""     # lower-case code + text for the text filter
+    sev: int = 0         # index of the severity in _SEVERITIES (a fast filter test)
 
 
 class EventModel(QAbstractTableModel):
@@ -83,6 +89,7 @@ class EventModel(QAbstractTableModel):
     def __init__(self, parent: QObject | None = None) -> None:
         super().__init__(parent)
         self._rows: list[_Row] = []     # oldest first: row r is _rows[-1 - r]
+        self._clock_cache: dict[int, str] = {}
 
     # ---- the rows ---------------------------------------------------------------------
     def row_at(self, row: int) -> _Row:
@@ -109,8 +116,13 @@ class EventModel(QAbstractTableModel):
 
     def clear(self) -> None:
         self.beginResetModel()
-        self._rows.clear()
+        self._rows.clear()     # the same list object: the filter holds it
         self.endResetModel()
+
+    @property
+    def rows(self) -> list[_Row]:
+        """The rows, oldest first (the list itself: for the filter's fast path)."""
+        return self._rows
 
     def retranslate(self) -> None:
         if not self._rows:
@@ -121,8 +133,14 @@ class EventModel(QAbstractTableModel):
         self.headerDataChanged.emit(Qt.Orientation.Horizontal, 0, TEXT)
 
     def _fill(self, r: _Row) -> _Row:
-        lt = time.localtime(r.wall_s)
-        r.clock = time.strftime("%H:%M:%S", lt) + f".{int(r.wall_s * 1000) % 1000:03d}"
+        sec = int(r.wall_s)
+        hms = self._clock_cache.get(sec)
+        if hms is None:
+            if len(self._clock_cache) > 10_000:
+                self._clock_cache.clear()
+            hms = self._clock_cache[sec] = time.strftime("%H:%M:%S", time.localtime(sec))
+        r.clock = f"{hms}.{int(r.wall_s * 1000) % 1000:03d}"
+        r.sev = _SEVERITIES.index(r.event.severity)
         r.full = self.message_text(r.event.message)
         r.text = r.full.splitlines()[0] if r.full else ""
         r.needle = (r.event.code + " " + r.full + " " + r.event.message).lower()
@@ -190,12 +208,20 @@ class EventFilter(QSortFilterProxyModel):
     def __init__(self, parent: QObject | None = None) -> None:
         super().__init__(parent)
         self._severities = set(Severity)
+        self._sev_ok = [True] * len(_SEVERITIES)
         self._needle = ""
+        self._rows: list[_Row] = []
+
+    def setSourceModel(self, model: QAbstractItemModel) -> None:  # type: ignore[override]
+        assert isinstance(model, EventModel)
+        self._rows = model.rows
+        super().setSourceModel(model)
 
     def set_severities(self, severities: set[Severity]) -> None:
         if severities != self._severities:
             self.beginFilterChange()
             self._severities = set(severities)
+            self._sev_ok = [s in self._severities for s in _SEVERITIES]
             self.endFilterChange()
 
     def set_needle(self, text: str) -> None:
@@ -207,11 +233,10 @@ class EventFilter(QSortFilterProxyModel):
 
     def filterAcceptsRow(self, source_row: int,
                          source_parent: QModelIndex | QPersistentModelIndex) -> bool:
-        model = self.sourceModel()
-        assert isinstance(model, EventModel)
-        r = model.row_at(source_row)
-        return r.event.severity in self._severities and (
-            not self._needle or self._needle in r.needle)
+        # Called once per row on every filter change: kept to a few attribute reads.
+        rows = self._rows
+        r = rows[len(rows) - 1 - source_row]
+        return self._sev_ok[r.sev] and (not self._needle or self._needle in r.needle)
 
 
 class EventsPage(Page):
@@ -245,8 +270,12 @@ class EventsPage(Page):
         self.filter_edit = QLineEdit()
         self.filter_edit.setObjectName("eventFilter")
         self.filter_edit.setClearButtonEnabled(True)
-        self.filter_edit.textChanged.connect(self.proxy.set_needle)
-        self.filter_edit.textChanged.connect(lambda _: self._show_count())
+        self._filter_timer = QTimer(self)
+        self._filter_timer.setSingleShot(True)
+        self._filter_timer.setInterval(FILTER_DELAY_MS)
+        self._filter_timer.timeout.connect(self.apply_text_filter)
+        self.filter_edit.textChanged.connect(lambda _: self._filter_timer.start())
+        self.filter_edit.returnPressed.connect(self.apply_text_filter)
         top.addWidget(self.filter_edit, 1)
         self.count = QLabel()
         self.count.setObjectName("eventCount")
@@ -354,6 +383,11 @@ class EventsPage(Page):
         self.model.add([(self._wall(ev, now), ev) for ev in events])
 
     # ---- filters ----------------------------------------------------------------------------
+    def apply_text_filter(self) -> None:
+        self._filter_timer.stop()
+        self.proxy.set_needle(self.filter_edit.text())
+        self._show_count()
+
     def _severities_changed(self) -> None:
         self.proxy.set_severities({s for s, b in self.severity_boxes.items() if b.isChecked()})
         self._show_count()

@@ -1,0 +1,129 @@
+"""The Settings page: the language switches at once, jog keys (capture, conflicts), the
+programs folder, the read-only facts; everything survives a restart."""
+
+from __future__ import annotations
+
+import json
+
+from PySide6.QtCore import Qt
+
+from tests.hmi.conftest import make_hmi
+
+
+def _key_editor(h, page, row):
+    """Open the key cell of ``row`` for editing, as a double-click does; the editor."""
+    table = page.keys_table
+    index = table.model().index(row, 2)
+    table.setCurrentIndex(index)
+    table.edit(index)
+    h.wait(lambda: table.indexWidget(index) is not None or table.focusWidget() is not table,
+           2, "the key editor")
+    from er50hmi.hmi.pages.settings import KeyCaptureEdit
+
+    eds = table.findChildren(KeyCaptureEdit)
+    assert eds, "no key editor opened"
+    return eds[-1]
+
+
+def test_language_keys_and_folder_persist_across_a_restart(qtbot, tmp_path):
+    from er50hmi.hmi.pages.settings import JOG_ACTIONS
+
+    gen = make_hmi(qtbot, tmp_path, page="settings")
+    h = next(gen)
+    try:
+        page = h.page("settings")
+        w = h.window
+        # The read-only facts.
+        assert page.cell_values["model"].text() == h.ctx.plan.robot.model.name
+        assert page.cell_values["period"].text() == "2 ms"
+        assert page.cell_values["cell_dir"].text() == str(h.cell_dir)
+        assert page.cell_values["robot_file"].text().endswith("er50.toml")
+        assert page.bus.currentData() == "sim" and page.bus.isEnabled()
+        assert "not available" in page.bus.itemText(1)
+        assert "pysoem" in page.bus_note.text()
+
+        # Chinese from the combo (keyboard, as an operator would): at once, everywhere.
+        changed = []
+        h.ctx.hub.settings_changed.connect(changed.append)
+        page.language.setFocus()
+        qtbot.keyClick(page.language, Qt.Key.Key_Down)
+        h.wait(lambda: w.nav.item(0).text() == "示教", 3, "the nav in Chinese")
+        assert w.safety.estop.text() == "急停"
+        assert page.language_box.title() == "语言"
+        assert w.header.mode.currentText() == "手动"
+        assert w.windowTitle().startswith("er50hmi — 埃夫特")
+        assert [w.nav.item(i).text() for i in range(w.nav.count())][-2:] == ["设置", "事件"]
+        assert "language" in changed and h.ctx.lang == "zh_CN"
+
+        # A key for J1+, from the capture editor; the same key for J1- is refused.
+        j1p, j1m = JOG_ACTIONS.index("J1+"), JOG_ACTIONS.index("J1-")
+        ed = _key_editor(h, page, j1p)
+        qtbot.keyClick(ed, Qt.Key.Key_Q)
+        h.wait(lambda: page.keys_table.item(j1p, 2).text() == "Q", 2, "Q shown for J1+")
+        assert json.loads(h.ctx.settings.value("jog/keys")) == {"J1+": "Q"}
+        assert "jog/keys" in changed
+        ed = _key_editor(h, page, j1m)
+        qtbot.keyClick(ed, Qt.Key.Key_Q)
+        h.wait(lambda: not page.keys_message.isHidden(), 2, "the conflict message")
+        assert "J1+" in page.keys_message.text() and "已是" in page.keys_message.text()
+        assert page.keys_table.item(j1m, 2).text() == "（无）"
+        assert page.assign_key("J2-", "F12") != ""          # the E-stop key is reserved
+        assert page.assign_key("J2-", "Space") != ""
+        assert page.assign_key("Rz+", "Left") == ""
+        assert json.loads(h.ctx.settings.value("jog/keys")) == {"J1+": "Q", "Rz+": "Left"}
+
+        # Back to English, at once.
+        qtbot.keyClick(page.language, Qt.Key.Key_Up)
+        h.wait(lambda: w.nav.item(0).text() == "Teach", 3, "the nav in English")
+        assert w.safety.estop.text() == "EMERGENCY\nSTOP"
+        assert page.language_box.title() == "Language"
+        assert page.keys_table.item(j1m, 2).text() == "(none)"
+
+        # The programs folder: refused when missing or a file; kept for the next start.
+        missing = tmp_path / "nope"
+        assert "does not exist" in page.set_programs_dir(str(missing))
+        assert "Folder not changed" in page.programs_note.text()
+        a_file = tmp_path / "file.txt"
+        a_file.write_text("x")
+        assert "not a folder" in page.set_programs_dir(str(a_file))
+        good = tmp_path / "other-programs"
+        good.mkdir()
+        page.choose_folder = lambda start: str(good)
+        qtbot.mouseClick(page.programs_choose, Qt.MouseButton.LeftButton)
+        assert h.ctx.settings.value("programs_dir") == str(good.resolve())
+        assert page.programs_edit.text() == str(good.resolve())
+        assert "programs_dir" in changed
+        assert h.ctx.store.folder == h.programs      # not swapped under the open programs
+        # The folder in use came from the command line (--dir): the page says so.
+        assert "--dir" in page.programs_note.text()
+        qtbot.keyClick(page.language, Qt.Key.Key_Down)   # Chinese for the next start
+        h.wait(lambda: w.nav.item(0).text() == "示教", 3, "Chinese again")
+    finally:
+        gen.close()
+
+    # Restart on the same cell folder with no --lang and no --dir (the window alone: the
+    # settings are read before the motion process starts): everything is back.
+    from er50hmi.app import CellChoice
+    from er50hmi.hmi.main import HmiOptions, build
+
+    _app, window, ctx = build(HmiOptions(choice=CellChoice(cell_dir=str(h.cell_dir)),
+                                         page="settings"))
+    try:
+        window.show()
+        qtbot.waitExposed(window)
+        page = window.pages["settings"]
+        assert ctx.lang == "zh_CN" and window.nav.item(0).text() == "示教"
+        assert window.safety.estop.text() == "急停"
+        assert page.language.currentData() == "zh_CN"
+        assert page.jog_keys == {"J1+": "Q", "Rz+": "Left"}
+        assert page.keys_table.item(JOG_ACTIONS.index("Rz+"), 2).text() != "（无）"
+        assert ctx.store.folder.resolve() == good.resolve()
+        assert page.programs_note.text() == "当前正在使用。"
+    finally:
+        window.confirm_close = lambda: True
+        window.close()
+        ctx.controller.shutdown()
+        window.deleteLater()
+        from er50hmi.hmi import i18n
+
+        i18n.install("en")

@@ -42,8 +42,10 @@ def settings_path(cell_dir: str | None) -> Path:
     return Path(cell_dir) if cell_dir else default_cell_dir()
 
 
-def build(opts: HmiOptions) -> tuple[Any, Any, Any]:
-    """The QApplication (must not exist yet, or is reused), the context and the window."""
+def build(opts: HmiOptions, connect: bool = False) -> tuple[Any, Any, Any]:
+    """The QApplication (must not exist yet, or is reused), the context and the window;
+    ``connect``: start the motion process before building the window (it takes about a
+    second to come up, in parallel with the window's construction)."""
     from PySide6.QtCore import QSettings
     from PySide6.QtWidgets import QApplication
 
@@ -70,6 +72,8 @@ def build(opts: HmiOptions) -> tuple[Any, Any, Any]:
     store = ProgramStore(programs)
     controller = CellController(lambda: plan.cell(transport=opts.transport),
                                 bus=opts.choice.bus)
+    if connect:
+        controller.connect_cell()
     ctx = AppContext(controller=controller, plan=plan, cell_folder=CellFolder(
         opts.choice.cell_dir), store=store, settings=settings, hub=Hub(),
         bus_from_command_line=opts.bus_from_command_line, lang=lang)
@@ -90,9 +94,8 @@ def run(opts: HmiOptions) -> int:
     except NoDisplayError as exc:
         print(f"er50hmi: {exc}", file=sys.stderr)
         return 1
-    app, window, ctx = build(opts)
+    app, window, ctx = build(opts, connect=True)
     window.show()
-    ctx.controller.connect_cell()
     if opts.screenshot:
         return _screenshot(app, window, ctx, opts.screenshot)
     return app.exec()

@@ -301,6 +301,170 @@
             <source>Frames</source>
             <translation>坐标系</translation>
         </message>
+        <message>
+            <source>Active</source>
+            <translation>当前</translation>
+        </message>
+        <message>
+            <source>Tool</source>
+            <translation>工具</translation>
+        </message>
+        <message>
+            <source>Frame</source>
+            <translation>坐标系</translation>
+        </message>
+        <message>
+            <source>Select tool</source>
+            <translation>选用工具</translation>
+        </message>
+        <message>
+            <source>Select frame</source>
+            <translation>选用坐标系</translation>
+        </message>
+        <message>
+            <source>Tools</source>
+            <translation>工具</translation>
+        </message>
+        <message>
+            <source>Calibrate tool (4 points)</source>
+            <translation>标定工具（4 点法）</translation>
+        </message>
+        <message>
+            <source>User frames</source>
+            <translation>用户坐标系</translation>
+        </message>
+        <message>
+            <source>Calibrate frame (3 points)</source>
+            <translation>标定坐标系（3 点法）</translation>
+        </message>
+        <message>
+            <source>Name</source>
+            <translation>名称</translation>
+        </message>
+        <message>
+            <source>Where</source>
+            <translation>来源</translation>
+        </message>
+        <message>
+            <source>Enter a tool: the TCP in the flange frame</source>
+            <translation>输入工具：法兰坐标系下的 TCP</translation>
+        </message>
+        <message>
+            <source>Define tool</source>
+            <translation>定义工具</translation>
+        </message>
+        <message>
+            <source>Delete tool</source>
+            <translation>删除工具</translation>
+        </message>
+        <message>
+            <source>Enter a user frame: its pose in the base frame</source>
+            <translation>输入用户坐标系：其在基坐标系下的位姿</translation>
+        </message>
+        <message>
+            <source>Define user frame</source>
+            <translation>定义用户坐标系</translation>
+        </message>
+        <message>
+            <source>Delete user frame</source>
+            <translation>删除用户坐标系</translation>
+        </message>
+        <message>
+            <source>The cell folder's frames have problems: {0}</source>
+            <translation>工作站文件夹中的坐标系有问题：{0}</translation>
+        </message>
+        <message>
+            <source>robot file</source>
+            <translation>机器人文件</translation>
+        </message>
+        <message>
+            <source>cell folder</source>
+            <translation>工作站文件夹</translation>
+        </message>
+        <message>
+            <source>cell folder (not in the controller)</source>
+            <translation>工作站文件夹（不在控制器中）</translation>
+        </message>
+        <message>
+            <source>cell folder (the controller has another pose)</source>
+            <translation>工作站文件夹（控制器中的位姿不同）</translation>
+        </message>
+        <message>
+            <source>controller only (not saved)</source>
+            <translation>仅在控制器中（未保存）</translation>
+        </message>
+        <message>
+            <source>Now: tool {0}, frame {1}</source>
+            <translation>当前：工具 {0}，坐标系 {1}</translation>
+        </message>
+        <message>
+            <source>Save in the cell folder and apply to the controller</source>
+            <translation>保存到工作站文件夹并应用到控制器</translation>
+        </message>
+        <message>
+            <source>Delete from the cell folder and the controller</source>
+            <translation>从工作站文件夹和控制器中删除</translation>
+        </message>
+        <message>
+            <source>Make it the active tool (saved)</source>
+            <translation>设为当前工具（保存）</translation>
+        </message>
+        <message>
+            <source>Make it the active frame (saved)</source>
+            <translation>设为当前坐标系（保存）</translation>
+        </message>
+        <message>
+            <source>Not saved: {0}</source>
+            <translation>未保存：{0}</translation>
+        </message>
+        <message>
+            <source>{0} — saved in the cell folder, but the controller refused it: {1}</source>
+            <translation>{0} — 已保存到工作站文件夹，但控制器拒绝了：{1}</translation>
+        </message>
+        <message>
+            <source>Not defined: {0}</source>
+            <translation>未定义：{0}</translation>
+        </message>
+        <message>
+            <source>tool</source>
+            <translation>工具坐标系</translation>
+        </message>
+        <message>
+            <source>user frame</source>
+            <translation>用户坐标系</translation>
+        </message>
+        <message>
+            <source>Saved {0} {1} = {2}</source>
+            <translation>已保存{0} {1} = {2}</translation>
+        </message>
+        <message>
+            <source>Not deleted: {0}</source>
+            <translation>未删除：{0}</translation>
+        </message>
+        <message>
+            <source>Delete {0} from the cell folder and the controller?</source>
+            <translation>从工作站文件夹和控制器中删除 {0} 吗？</translation>
+        </message>
+        <message>
+            <source>Deleted {0}</source>
+            <translation>已删除 {0}</translation>
+        </message>
+        <message>
+            <source>Not selected: {0}</source>
+            <translation>未选用：{0}</translation>
+        </message>
+        <message>
+            <source>Active tool: {0}</source>
+            <translation>当前工具：{0}</translation>
+        </message>
+        <message>
+            <source>Active frame: {0}</source>
+            <translation>当前坐标系：{0}</translation>
+        </message>
+        <message>
+            <source>Delete</source>
+            <translation>删除</translation>
+        </message>
     </context>
     <context>
         <name>Header</name>
@@ -709,6 +873,336 @@
             <source>Program</source>
             <translation>程序</translation>
         </message>
+        <message>
+            <source>New</source>
+            <translation>新建</translation>
+        </message>
+        <message>
+            <source>Open…</source>
+            <translation>打开…</translation>
+        </message>
+        <message>
+            <source>Save</source>
+            <translation>保存</translation>
+        </message>
+        <message>
+            <source>Save as…</source>
+            <translation>另存为…</translation>
+        </message>
+        <message>
+            <source>Rename…</source>
+            <translation>重命名…</translation>
+        </message>
+        <message>
+            <source>Close</source>
+            <translation>关闭</translation>
+        </message>
+        <message>
+            <source>Delete…</source>
+            <translation>删除…</translation>
+        </message>
+        <message>
+            <source>Undo</source>
+            <translation>撤销</translation>
+        </message>
+        <message>
+            <source>Redo</source>
+            <translation>重做</translation>
+        </message>
+        <message>
+            <source>Find</source>
+            <translation>查找</translation>
+        </message>
+        <message>
+            <source>A new program in the programs folder</source>
+            <translation>在程序文件夹中新建程序</translation>
+        </message>
+        <message>
+            <source>Open a program of the programs folder</source>
+            <translation>打开程序文件夹中的程序</translation>
+        </message>
+        <message>
+            <source>Save (Ctrl+S): atomic, refused when the file changed on disk</source>
+            <translation>保存（Ctrl+S）：原子保存；磁盘上的文件已被更改时拒绝</translation>
+        </message>
+        <message>
+            <source>Save under another name in the programs folder</source>
+            <translation>以其他名称保存到程序文件夹</translation>
+        </message>
+        <message>
+            <source>Rename the program file</source>
+            <translation>重命名程序文件</translation>
+        </message>
+        <message>
+            <source>Close the tab (asks when there are unsaved changes)</source>
+            <translation>关闭标签页（有未保存的更改时会询问）</translation>
+        </message>
+        <message>
+            <source>Delete the program file (asks first)</source>
+            <translation>删除程序文件（先询问）</translation>
+        </message>
+        <message>
+            <source>Undo (Ctrl+Z)</source>
+            <translation>撤销（Ctrl+Z）</translation>
+        </message>
+        <message>
+            <source>Redo (Ctrl+Shift+Z)</source>
+            <translation>重做（Ctrl+Shift+Z）</translation>
+        </message>
+        <message>
+            <source>Find in the program (Ctrl+F)</source>
+            <translation>在程序中查找（Ctrl+F）</translation>
+        </message>
+        <message>
+            <source>Severity</source>
+            <translation>级别</translation>
+        </message>
+        <message>
+            <source>Line:col</source>
+            <translation>行:列</translation>
+        </message>
+        <message>
+            <source>Message</source>
+            <translation>消息</translation>
+        </message>
+        <message>
+            <source>No program open.
+Double-click a program in the list, or press New or Open…</source>
+            <translation>没有打开的程序。
+双击列表中的程序，或按“新建”或“打开…”</translation>
+        </message>
+        <message>
+            <source>The programs folder {0} holds no program.</source>
+            <translation>程序文件夹 {0} 中没有程序。</translation>
+        </message>
+        <message>
+            <source>Open program</source>
+            <translation>打开程序</translation>
+        </message>
+        <message>
+            <source>Program:</source>
+            <translation>程序：</translation>
+        </message>
+        <message>
+            <source>Unsaved changes</source>
+            <translation>未保存的更改</translation>
+        </message>
+        <message>
+            <source>{0} has unsaved changes. Save them?</source>
+            <translation>{0} 有未保存的更改。要保存吗？</translation>
+        </message>
+        <message>
+            <source>Reload</source>
+            <translation>重新加载</translation>
+        </message>
+        <message>
+            <source>Keep mine</source>
+            <translation>保留我的</translation>
+        </message>
+        <message>
+            <source>New program</source>
+            <translation>新建程序</translation>
+        </message>
+        <message>
+            <source>Name of the new program:</source>
+            <translation>新程序的名称：</translation>
+        </message>
+        <message>
+            <source>Overwrite?</source>
+            <translation>覆盖吗？</translation>
+        </message>
+        <message>
+            <source>{0}
+
+Overwrite the file with the editor's text?</source>
+            <translation>{0}
+
+用编辑器中的文本覆盖该文件吗？</translation>
+        </message>
+        <message>
+            <source>Saved {0}</source>
+            <translation>已保存 {0}</translation>
+        </message>
+        <message>
+            <source>Save as</source>
+            <translation>另存为</translation>
+        </message>
+        <message>
+            <source>Save the program as:</source>
+            <translation>将程序另存为：</translation>
+        </message>
+        <message>
+            <source>{0} is open in another tab: close it first</source>
+            <translation>{0} 已在另一个标签页中打开：请先关闭</translation>
+        </message>
+        <message>
+            <source>Replace?</source>
+            <translation>替换吗？</translation>
+        </message>
+        <message>
+            <source>{0}
+
+Replace it?</source>
+            <translation>{0}
+
+要替换它吗？</translation>
+        </message>
+        <message>
+            <source>Saved as {0}</source>
+            <translation>已另存为 {0}</translation>
+        </message>
+        <message>
+            <source>{0} is running: stop it before renaming</source>
+            <translation>{0} 正在运行：重命名前请先停止</translation>
+        </message>
+        <message>
+            <source>Rename program</source>
+            <translation>重命名程序</translation>
+        </message>
+        <message>
+            <source>New name:</source>
+            <translation>新名称：</translation>
+        </message>
+        <message>
+            <source>Renamed to {0}</source>
+            <translation>已重命名为 {0}</translation>
+        </message>
+        <message>
+            <source>{0} is running: stop it before closing it</source>
+            <translation>{0} 正在运行：关闭前请先停止</translation>
+        </message>
+        <message>
+            <source>{0} is running: stop it before deleting it</source>
+            <translation>{0} 正在运行：删除前请先停止</translation>
+        </message>
+        <message>
+            <source>Delete program</source>
+            <translation>删除程序</translation>
+        </message>
+        <message>
+            <source>Delete {0} from the programs folder? This cannot be undone.</source>
+            <translation>从程序文件夹中删除 {0} 吗？此操作无法撤销。</translation>
+        </message>
+        <message>
+            <source>Deleted {0}</source>
+            <translation>已删除 {0}</translation>
+        </message>
+        <message>
+            <source>{0} was changed on disk by another program.</source>
+            <translation>{0} 已被其他程序在磁盘上更改。</translation>
+        </message>
+        <message>
+            <source>Reload it? Your unsaved changes would be lost (undo brings them back).</source>
+            <translation>重新加载吗？未保存的更改将丢失（可用撤销找回）。</translation>
+        </message>
+        <message>
+            <source>Reload it?</source>
+            <translation>重新加载吗？</translation>
+        </message>
+        <message>
+            <source>{0} was deleted on disk. Save to write it again.</source>
+            <translation>{0} 已在磁盘上被删除。保存即可重新写入。</translation>
+        </message>
+        <message>
+            <source>Reloaded {0}</source>
+            <translation>已重新加载 {0}</translation>
+        </message>
+        <message>
+            <source>{0}: the editor's text is kept; Save overwrites the file</source>
+            <translation>{0}：保留编辑器中的文本；保存将覆盖该文件</translation>
+        </message>
+        <message>
+            <source>Open a program first: there is no program to add the lines to</source>
+            <translation>请先打开程序：没有可添加程序行的程序</translation>
+        </message>
+        <message>
+            <source>The compiler failed: {0}</source>
+            <translation>编译器出错：{0}</translation>
+        </message>
+        <message>
+            <source>Compiled: no errors, {0} warning(s), {1} note(s)</source>
+            <translation>编译完成：无错误，{0} 个警告，{1} 个提示</translation>
+        </message>
+        <message>
+            <source>Compile failed: {0} error(s), {1} warning(s)</source>
+            <translation>编译失败：{0} 个错误，{1} 个警告</translation>
+        </message>
+        <message>
+            <source>Problems</source>
+            <translation>问题</translation>
+        </message>
+        <message>
+            <source> (compiling…)</source>
+            <translation>（正在编译…）</translation>
+        </message>
+        <message>
+            <source>Problems: {0} error(s), {1} warning(s), {2} note(s)</source>
+            <translation>问题：{0} 个错误，{1} 个警告，{2} 个提示</translation>
+        </message>
+        <message>
+            <source>error</source>
+            <translation>错误</translation>
+        </message>
+        <message>
+            <source>warning</source>
+            <translation>警告</translation>
+        </message>
+        <message>
+            <source>note</source>
+            <translation>提示</translation>
+        </message>
+        <message>
+            <source>MANUAL: the hold-to-run lease did not come: press again</source>
+            <translation>手动模式：未获得按住运行授权：请重新按下</translation>
+        </message>
+        <message>
+            <source>{0} is {1}: stop it to edit</source>
+            <translation>{0} {1}：停止后才能编辑</translation>
+        </message>
+        <message>
+            <source>{0} (statement {1} of {2}, {3} executed)</source>
+            <translation>{0}（第 {1} / {2} 条语句，已执行 {3} 条）</translation>
+        </message>
+        <message>
+            <source> (hold to run; release pauses)</source>
+            <translation>（按住运行；松开暂停）</translation>
+        </message>
+        <message>
+            <source>Run the program</source>
+            <translation>运行程序</translation>
+        </message>
+        <message>
+            <source>Execute one statement, then pause</source>
+            <translation>执行一条语句后暂停</translation>
+        </message>
+        <message>
+            <source>Continue the paused program</source>
+            <translation>继续已暂停的程序</translation>
+        </message>
+        <message>
+            <source>Run from the statement at the cursor</source>
+            <translation>从光标处的语句开始运行</translation>
+        </message>
+        <message>
+            <source>Pause on the path</source>
+            <translation>在路径上暂停</translation>
+        </message>
+        <message>
+            <source>Stop the program (controlled stop on the path)</source>
+            <translation>停止程序（沿路径受控停止）</translation>
+        </message>
+        <message>
+            <source>Back to the first statement</source>
+            <translation>回到第一条语句</translation>
+        </message>
+        <message>
+            <source>Compile the program (F7)</source>
+            <translation>编译程序（F7）</translation>
+        </message>
+        <message>
+            <source>line {0}: %p %</source>
+            <translation>第 {0} 行：%p %</translation>
+        </message>
     </context>
     <context>
         <name>RobotView</name>
@@ -804,14 +1298,6 @@
             <translation>机器人</translation>
         </message>
         <message>
-            <source>Mode</source>
-            <translation>模式</translation>
-        </message>
-        <message>
-            <source>Tool / frame</source>
-            <translation>工具 / 坐标系</translation>
-        </message>
-        <message>
             <source>Message</source>
             <translation>消息</translation>
         </message>
@@ -846,6 +1332,10 @@
         <message>
             <source>AUTOMATIC</source>
             <translation>自动</translation>
+        </message>
+        <message>
+            <source>tool {0} · frame {1}</source>
+            <translation>工具 {0} · 坐标系 {1}</translation>
         </message>
         <message>
             <source>No program compiled</source>

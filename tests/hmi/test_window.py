@@ -130,10 +130,36 @@ def test_background_jobs_and_posts_answer_on_the_gui_thread(hmi):
 
     gui = threading.get_ident()
     seen = []
-    hmi.controller.run_in_background(lambda: threading.get_ident(),
-                                     lambda worker: seen.append(("done", worker, threading.get_ident())))
+    hmi.controller.run_in_background(
+        lambda: threading.get_ident(),
+        lambda worker: seen.append(("done", worker, threading.get_ident())))
     threading.Thread(target=lambda: hmi.controller.post(
         lambda: seen.append(("post", 0, threading.get_ident())))).start()
     hmi.wait(lambda: len(seen) == 2, 5, "both callbacks")
     assert all(t == gui for _, _, t in seen)
     assert next(w for k, w, _ in seen if k == "done") != gui
+
+
+def test_estop_key_works_inside_a_modal_dialog_and_a_dialog_ends_a_hold(hmi):
+    from PySide6.QtCore import QTimer
+    from PySide6.QtWidgets import QApplication, QMessageBox
+
+    hmi.power_on()
+    home = hmi.window.safety.home
+    hmi.controller.press_hold(home)   # as if Home were held when the dialog opens
+    seen = {}
+
+    def in_dialog():
+        box = QApplication.activeModalWidget()
+        seen["held_in_dialog"] = hmi.controller.holding
+        hmi.qtbot.keyClick(box, Qt.Key.Key_F12)
+        seen["latched"] = True
+        box.done(0)
+
+    box = QMessageBox(QMessageBox.Icon.Information, "x", "a dialog", parent=hmi.window)
+    QTimer.singleShot(300, in_dialog)
+    box.exec()
+    hmi.wait_status(lambda s: s.estop_latched, 3, "e-stop from inside the dialog")
+    assert seen["latched"]
+    assert not seen["held_in_dialog"], "opening a dialog must end a hold-to-run press"
+    assert not hmi.controller.holding

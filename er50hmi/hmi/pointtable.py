@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -187,3 +188,12 @@ def motion_lines(kind: str, names: Sequence[str], speed: float) -> str:
         raise TeachError(f"MoveC needs 2 points (via, end) or 3 (start, via, end); "
                          f"{len(names)} selected")
     raise TeachError(f"unknown motion {kind!r}")
+
+
+def status_key(s: Any) -> tuple[Any, ...]:
+    """The fields of a Status that the Teach and Frames pages' guards read: their controls
+    are re-evaluated only when one of these changes, not on every 60 Hz snapshot."""
+    return (s.powered, s.estop_latched, s.stop_held, s.paused, s.mode, s.group_state,
+            s.moving, bool(s.queued), s.active_command, bool(s.error), s.tool, s.frame,
+            s.tools, s.frames, s.frame_poses, s.braking, s.controller_lost,
+            s.controller_not_responding)

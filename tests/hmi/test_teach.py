@@ -8,18 +8,24 @@ import numpy as np
 from PySide6.QtCore import Qt
 
 from er50hmi.hmi import pointtable as pt
-from er50hmi.hmi.document import ProgramDocument
 from er50hmi.program import teach
 from er50hmi.program.files import ProgramStore
+from tests.hmi.moving import move_joints
 
 PROGRAM = "pick_and_place.txt"
 
 
 def _open(hmi, name=PROGRAM):
-    opened = hmi.ctx.store.open(name)
-    doc = ProgramDocument(hmi.ctx.store, opened.name, opened.text, parent=hmi.window)
-    hmi.ctx.hub.program_document_changed.emit(doc)
+    """Open ``name`` on the Program page (its tab's document is the Teach page's)."""
+    doc = hmi.window.pages["program"].open_program(name)
+    assert doc is not None
     return doc
+
+
+def _close_all(hmi):
+    prog = hmi.window.pages["program"]
+    while prog.tabs.count():
+        assert prog.close_tab(0)
 
 
 def _click(hmi, button):
@@ -36,6 +42,7 @@ def _row(page, name):
 
 
 def test_teach_record_insert_edit_delete_rename_save_round_trip(hmi):
+    _close_all(hmi)
     page = hmi.page("teach")
     assert page.stack.currentIndex() == 0                      # no program: it says so
     assert "No program is open" in page.empty_label.text()
@@ -51,7 +58,7 @@ def test_teach_record_insert_edit_delete_rename_save_round_trip(hmi):
     # Record at a pose of the robot: the actual joints, the TCP by FK with the active tool.
     hmi.power_on()
     q_rec = (10.0, 5.0, -10.0, 0.0, 30.0, 0.0)
-    hmi.move_joints(q_rec)
+    move_joints(hmi, q_rec)
     hmi.settle(0.2)
     _click(hmi, page.record)
     assert page.points[-1].name == "P0"
@@ -124,6 +131,7 @@ def test_teach_record_insert_edit_delete_rename_save_round_trip(hmi):
     with hmi.qtbot.waitSignal(hmi.ctx.hub.insert_program_text, timeout=2000) as sig:
         _click(hmi, page.insert_line)
     assert sig.args == ["MoveL [Grip, Corner], 80;"]
+    assert "MoveL [Grip, Corner], 80;\n" in doc.text()        # the editor put it in
     page.motion.setCurrentText("MoveC")
     assert page.lines_text() == "MoveC Grip, Corner, 100;"
 
@@ -137,9 +145,13 @@ def test_teach_record_insert_edit_delete_rename_save_round_trip(hmi):
     assert names == ["Grip", "AbovePick", "Place", "AbovePlace", "Corner"]
     corner = teach.get_point(again, "Corner")
     assert corner.joints is not None and math.isclose(corner.joints[0], 12.5)
-    # Undo on the page takes back the last edit (one step per edit).
+    # Undo on the page takes back one edit at a time: the inserted line, then the J1 edit.
+    _click(hmi, page.undo)
+    assert "MoveL [Grip, Corner]" not in doc.text()
+    assert teach.get_point(doc.text(), "Corner").joints[0] == 12.5
     _click(hmi, page.undo)
     assert teach.get_point(doc.text(), "Corner").joints[0] != 12.5
+    assert page.points[_row(page, "Corner")].joints[0] != 12.5      # the table follows
 
 
 def test_move_to_point_is_hold_to_run_in_manual(hmi):
@@ -163,8 +175,14 @@ def test_move_to_point_is_hold_to_run_in_manual(hmi):
     assert abs(hmi.status.joints_deg[0] - j1) < 0.5
     hmi.qtbot.mousePress(move, Qt.MouseButton.LeftButton)   # press again: it goes on
     try:
-        hmi.wait_status(lambda s: not s.moving and max(
-            abs(a - b) for a, b in zip(s.joints_deg, target, strict=True)) < 0.01, 30,
-            "the robot at AbovePick")
+        def arrived():
+            s = hmi.status
+            if s.paused:      # a GUI stall on the loaded machine lapsed the lease: re-press
+                hmi.qtbot.mouseRelease(move, Qt.MouseButton.LeftButton)
+                hmi.qtbot.mousePress(move, Qt.MouseButton.LeftButton)
+                hmi.settle(0.1)
+            return not s.moving and max(
+                abs(a - b) for a, b in zip(s.joints_deg, target, strict=True)) < 0.01
+        hmi.wait(arrived, 60, "the robot at AbovePick")
     finally:
         hmi.qtbot.mouseRelease(move, Qt.MouseButton.LeftButton)

@@ -193,7 +193,8 @@ class TeachPage(Page):
         self._max_tcp = float(robot.model.cartesian.max_tcp_speed_mm_s)
         self._motion_speeds = {"MoveJ": 30.0, "MoveL": 100.0, "MoveC": 100.0}
         ctx.hub.program_document_changed.connect(self.set_document)
-        ctx.controller.status_changed.connect(self._refresh_controls)
+        self._status_key: tuple[Any, ...] | None = None
+        ctx.controller.status_changed.connect(self._status_changed)
         ctx.controller.connection_changed.connect(
             lambda _: self._refresh_controls(ctx.controller.status))
         ctx.hub.frames_changed.connect(self._frames_changed)
@@ -245,7 +246,8 @@ class TeachPage(Page):
             for sig, slot in ((self.document.changed, self._doc_changed),
                               (self.document.saved, self._update_program_label),
                               (self.document.renamed, self._renamed),
-                              (self.document.destroyed, self._document_gone)):
+                              (self.document.destroyed, self._document_gone),
+                              (self.document.lock_changed, self._lock_changed)):
                 with contextlib.suppress(RuntimeError, TypeError):
                     sig.disconnect(slot)
         self.document = doc
@@ -254,6 +256,7 @@ class TeachPage(Page):
             doc.saved.connect(self._update_program_label)
             doc.renamed.connect(self._renamed)
             doc.destroyed.connect(self._document_gone)
+            doc.lock_changed.connect(self._lock_changed)
         self.stack.setCurrentIndex(0 if doc is None else 1)
         self.set_message("")
         self.reload()
@@ -263,6 +266,9 @@ class TeachPage(Page):
         self.document = None
         self.points = []
         self.stack.setCurrentIndex(0)
+
+    def _lock_changed(self, _reason: str) -> None:
+        self._refresh_controls(self.ctx.controller.status)
 
     def _renamed(self, _name: str) -> None:
         self._update_program_label()
@@ -295,6 +301,10 @@ class TeachPage(Page):
     def _undo(self, undo: bool) -> None:
         doc = self.document
         if doc is None:
+            return
+        if doc.lock_reason:
+            self.set_message(self.tr("Not changed: {0}").format(reason_text(doc.lock_reason)),
+                             error=True)
             return
         (doc.qdoc.undo if undo else doc.qdoc.redo)()
         self.reload()
@@ -405,12 +415,18 @@ class TeachPage(Page):
         return value if ok else None
 
     # ---- edits -----------------------------------------------------------------------
-    def _apply(self, new_text: str, message: str) -> None:
+    def _apply(self, new_text: str, message: str) -> str:
+        """Put the edited text into the document (one undo step); "" or why not (the
+        program runs and is locked)."""
         doc = self.document
         assert doc is not None
-        doc.set_text(new_text)
+        why = doc.set_text(new_text) or ""
         self.reload()
-        self.set_message(message)
+        if why:
+            self.set_message(self.tr("Not changed: {0}").format(reason_text(why)), error=True)
+        else:
+            self.set_message(message)
+        return why
 
     def _tool(self, name: str | None) -> Any:
         st = self.ctx.controller.status
@@ -419,6 +435,8 @@ class TeachPage(Page):
     def record_verdict(self) -> Verdict:
         if self.document is None:
             return Verdict(False, "no program is open")
+        if self.document.lock_reason:
+            return Verdict(False, self.document.lock_reason)
         v = self.ctx.controller.verdict(lambda s: guards.OK)
         if not v:
             return v
@@ -457,9 +475,10 @@ class TeachPage(Page):
         except TeachError as exc:
             self.set_message(self.tr("Not recorded: {0}").format(str(exc)), error=True)
             return str(exc)
-        self._apply(new, self.tr("Recorded {0} (tool {1})").format(name, st.tool))
-        self.select_points([name])
-        return ""
+        why = self._apply(new, self.tr("Recorded {0} (tool {1})").format(name, st.tool))
+        if not why:
+            self.select_points([name])
+        return why
 
     def delete_selected(self) -> str:
         """Delete the selected points; refused (nothing deleted) while one is used."""
@@ -473,8 +492,7 @@ class TeachPage(Page):
         except TeachError as exc:
             self.set_message(self.tr("Not deleted: {0}").format(str(exc)), error=True)
             return str(exc)
-        self._apply(src, self.tr("Deleted {0}").format(", ".join(names)))
-        return ""
+        return self._apply(src, self.tr("Deleted {0}").format(", ".join(names)))
 
     def _rename_clicked(self) -> None:
         p = self.current_point()
@@ -495,9 +513,10 @@ class TeachPage(Page):
             self.set_message(self.tr("Not renamed: {0}").format(str(exc)), error=True)
             self.reload()
             return str(exc)
-        self._apply(text, self.tr("Renamed {0} to {1}").format(old, new.strip()))
-        self.select_points([new.strip()])
-        return ""
+        why = self._apply(text, self.tr("Renamed {0} to {1}").format(old, new.strip()))
+        if not why:
+            self.select_points([new.strip()])
+        return why
 
     def _item_changed(self, item: QTableWidgetItem) -> None:
         if self._building:
@@ -521,9 +540,8 @@ class TeachPage(Page):
         if new == src:
             self.reload()
             return ""
-        self._apply(new, note or self.tr("{0} changed").format(
+        return self._apply(new, note or self.tr("{0} changed").format(
             text.strip() if col == pt.NAME_COL else p.name))
-        return ""
 
     def save_program(self) -> str:
         doc = self.document
@@ -621,6 +639,12 @@ class TeachPage(Page):
     def _frames_changed(self) -> None:
         self._refresh_controls(self.ctx.controller.status)
 
+    def _status_changed(self, s: Status) -> None:
+        key = (*pt.status_key(s), self.ctx.controller.connection)
+        if key != self._status_key:
+            self._status_key = key
+            self._refresh_controls(s)
+
     def _refresh_controls(self, s: Status) -> None:
         if self.document is None or not self.isVisible():
             return
@@ -632,6 +656,9 @@ class TeachPage(Page):
             vb = v if not v or has else Verdict(False, "select a point first")
             show_verdict(b, vb, tips[key])
         sel = Verdict(True) if has else Verdict(False, "select a point first")
+        locked = self.document.lock_reason
+        if locked:
+            sel = Verdict(False, locked)
         show_verdict(self.rename, sel, tips["rename"])
         show_verdict(self.delete, sel, tips["delete"])
         manual = s.mode is c.OperatingMode.MANUAL

@@ -113,80 +113,115 @@ def _sources() -> list[Path]:
     import er50hmi.motion.guards as g
     import er50hmi.program.executor as ex
 
-    return [Path(g.__file__ or ""), Path(ex.__file__ or ""),
-            Path(__file__).with_name("controller.py")]
+    motion = Path(g.__file__ or "").parent
+    return [Path(g.__file__ or ""), Path(ex.__file__ or ""), motion / "worker.py",
+            motion / "handlers.py", motion / "cell.py", Path(__file__).with_name("controller.py")]
 
 
-def _reason_args(tree: Any) -> list[Any]:
-    """The last positional argument of every ``_no(...)`` / ``Verdict(...)`` call."""
+# Calls whose message argument an operator reads: (function name, argument index).
+_MESSAGE_CALLS = {"_no": -1, "Verdict": -1, "_event": -1, "_reply": -1, "Event": 3,
+                  "_error_stop": -1, "_robot_ready": -1, "_mark_lost": -1}
+# Words the core puts into its messages ("operating mode AUTOMATIC", "already in MANUAL").
+_CORE_WORDS = ("MANUAL", "AUTOMATIC")
+
+
+def _message_nodes(tree: Any) -> list[Any]:
+    """The message expressions of the guards' verdicts, events and refusals."""
     import ast
 
-    return [node.args[-1] for node in ast.walk(tree)
-            if isinstance(node, ast.Call) and getattr(node.func, "id", "") in ("_no", "Verdict")
-            and node.args]
+    out = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Call):
+            name = getattr(node.func, "id", "") or getattr(node.func, "attr", "")
+            i = _MESSAGE_CALLS.get(name)
+            if i is not None and len(node.args) > (i if i >= 0 else -i - 1):
+                out.append(node.args[i])
+        elif (isinstance(node, ast.Assign) and len(node.targets) == 1
+              and getattr(node.targets[0], "attr", "") == "failure"):
+            out.append(node.value)      # the controller's "why it is not connected"
+        elif isinstance(node, ast.FunctionDef) and node.name.startswith("_needs"):
+            out.extend(sub.value for sub in ast.walk(node)
+                       if isinstance(sub, ast.Return) and sub.value is not None)
+    return out
 
 
-def core_strings() -> list[str]:
-    """The literal reasons of the guards and executor controls (and the controller's
-    "not connected" verdicts), for the ``core`` context."""
+def _variants(node: Any) -> list[tuple[str, int]]:
+    """The texts an expression can give, as (template, number of placeholders): a
+    constant, an f-string (values become {0}, {1}, ...), either branch of ``a if c else
+    b``, the texts of ``a or b``, and ``+`` of those; [] for anything else."""
     import ast
 
-    found: list[str] = []
+    if isinstance(node, ast.Constant):
+        return [(str(node.value).replace("{", "{{").replace("}", "}}"), 0)] if isinstance(
+            node.value, str) else []
+    if isinstance(node, ast.JoinedStr):
+        parts, n = [], 0
+        for v in node.values:
+            if isinstance(v, ast.Constant):
+                parts.append(str(v.value).replace("{", "{{").replace("}", "}}"))
+            else:
+                parts.append(f"{{{n}}}")
+                n += 1
+        return [("".join(parts), n)]
+    if isinstance(node, ast.IfExp):
+        return _variants(node.body) + _variants(node.orelse)
+    if isinstance(node, ast.BoolOp):      # crashed or "the motion worker thread ended"
+        return [v for value in node.values for v in _variants(value)]
+    if isinstance(node, ast.BinOp) and isinstance(node.op, ast.Add):
+        out = []
+        for left, nl in _variants(node.left):
+            for right, nr in _variants(node.right):
+                # Renumber the right side's placeholders after the left side's.
+                shifted = re.sub(r"\{(\d+)\}", lambda m, nl=nl: f"{{{int(m.group(1)) + nl}}}",
+                                 right)
+                out.append((left + shifted, nl + nr))
+        return out
+    return []
 
-    def add(value: object) -> None:
-        if isinstance(value, str) and value and value not in found:
-            found.append(value)
 
+def _core_messages() -> tuple[list[str], list[str]]:
+    """(literal messages, templates) of :func:`_sources`."""
+    import ast
+
+    literals: list[str] = list(_CORE_WORDS)
+    templates: list[str] = []
     for path in _sources():
         tree = ast.parse(path.read_text(encoding="utf-8"))
-        for arg in _reason_args(tree):
-            if isinstance(arg, ast.Constant):
-                add(arg.value)
+        nodes = _message_nodes(tree)
         if path.name == "executor.py":
             # refusal() joins a state text and the way out: "the program is paused: stop
             # it first"; both halves are translated on their own.
             for node in ast.walk(tree):
                 if isinstance(node, ast.Assign) and any(
                         getattr(t, "id", "") == "_STATE_TEXT" for t in node.targets):
-                    for v in getattr(node.value, "values", []):
-                        add(getattr(v, "value", None))
+                    nodes.extend(getattr(node.value, "values", []))
                 if isinstance(node, ast.FunctionDef) and node.name == "refusal":
-                    for sub in ast.walk(node):
-                        if isinstance(sub, ast.Assign) and isinstance(sub.value, ast.Constant):
-                            add(sub.value.value)
-                        if (isinstance(sub, ast.IfExp)
-                                and isinstance(sub.body, ast.Constant)
-                                and isinstance(sub.orelse, ast.Constant)):
-                            add(sub.body.value)
-                            add(sub.orelse.value)
-    return found
+                    nodes.extend(sub.value for sub in ast.walk(node)
+                                 if isinstance(sub, ast.Assign))
+        for node in nodes:
+            for text, n in _variants(node):
+                if n == 0:
+                    text = text.replace("{{", "{").replace("}}", "}")
+                    if text.strip() and text not in literals:
+                        literals.append(text)
+                    continue
+                # Too little fixed text ("no {0} {1}") would match unrelated messages.
+                fixed = re.sub(r"\{\d+\}", "", text)
+                if text not in templates and len(fixed.replace(" ", "")) >= 8:
+                    templates.append(text)
+    return literals, templates
+
+
+def core_strings() -> list[str]:
+    """The literal reasons of the guards and executor controls, the motion core's event
+    and refusal texts and the controller's "not connected" verdicts (``core`` context)."""
+    return _core_messages()[0]
 
 
 def core_templates() -> list[str]:
-    """The formatted reasons (f-strings) of the same sources as templates with ``{0}``,
-    ``{1}``, ... where the values go (a translation keeps the placeholders)."""
-    import ast
-
-    found: list[str] = []
-    for path in _sources():
-        tree = ast.parse(path.read_text(encoding="utf-8"))
-        for arg in _reason_args(tree):
-            if not isinstance(arg, ast.JoinedStr):
-                continue
-            parts: list[str] = []
-            n = 0
-            for v in arg.values:
-                if isinstance(v, ast.Constant):
-                    parts.append(str(v.value).replace("{", "{{").replace("}", "}}"))
-                else:
-                    parts.append(f"{{{n}}}")
-                    n += 1
-            template = "".join(parts)
-            # Too little fixed text ("no {0} {1}") would match unrelated messages.
-            fixed = re.sub(r"\{\d+\}", "", template)
-            if n and template not in found and len(fixed.replace(" ", "")) >= 8:
-                found.append(template)
-    return found
+    """The formatted reasons and events (f-strings) of the same sources as templates with
+    ``{0}``, ``{1}``, ... where the values go (a translation keeps the placeholders)."""
+    return _core_messages()[1]
 
 
 _patterns: list[tuple[str, re.Pattern[str]]] = []

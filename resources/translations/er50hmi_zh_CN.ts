@@ -147,6 +147,37 @@
         </message>
     </context>
     <context>
+        <name>EndCause</name>
+        <message>
+            <source>released</source>
+            <translation>已松开</translation>
+        </message>
+        <message>
+            <source>the pointer left the button</source>
+            <translation>指针离开了按钮</translation>
+        </message>
+        <message>
+            <source>the window lost focus</source>
+            <translation>窗口失去焦点</translation>
+        </message>
+        <message>
+            <source>the button lost the keyboard focus</source>
+            <translation>按钮失去了键盘焦点</translation>
+        </message>
+        <message>
+            <source>the button was hidden</source>
+            <translation>按钮被隐藏</translation>
+        </message>
+        <message>
+            <source>the button was disabled</source>
+            <translation>按钮被禁用</translation>
+        </message>
+        <message>
+            <source>the touch was cancelled</source>
+            <translation>触摸被取消</translation>
+        </message>
+    </context>
+    <context>
         <name>EventModel</name>
         <message>
             <source>{0} rejected: {1}</source>
@@ -1785,6 +1816,10 @@ STOP</source>
             <translation>程序：{0}{1} — {2} 个点位</translation>
         </message>
         <message>
+            <source>Not changed: {0}</source>
+            <translation>未更改：{0}</translation>
+        </message>
+        <message>
             <source>line {0}</source>
             <translation>第 {0} 行</translation>
         </message>
@@ -2030,6 +2065,14 @@ STOP</source>
     <context>
         <name>core</name>
         <message>
+            <source>MANUAL</source>
+            <translation>手动</translation>
+        </message>
+        <message>
+            <source>AUTOMATIC</source>
+            <translation>自动</translation>
+        </message>
+        <message>
             <source>nothing to reset: no error</source>
             <translation>无需复位：没有错误</translation>
         </message>
@@ -2138,6 +2181,18 @@ STOP</source>
             <translation>驱动器已经上电</translation>
         </message>
         <message>
+            <source>run the program</source>
+            <translation>运行程序</translation>
+        </message>
+        <message>
+            <source>step</source>
+            <translation>单步执行</translation>
+        </message>
+        <message>
+            <source>resume</source>
+            <translation>继续</translation>
+        </message>
+        <message>
             <source>the program is not running</source>
             <translation>程序未运行</translation>
         </message>
@@ -2184,6 +2239,62 @@ STOP</source>
         <message>
             <source>reset it, or run it again</source>
             <translation>请复位，或重新运行</translation>
+        </message>
+        <message>
+            <source>MANUAL mode: hold the enabling (hold-to-run) button</source>
+            <translation>手动模式：请按住使能（按住运行）按钮</translation>
+        </message>
+        <message>
+            <source>error reset: robot at standstill</source>
+            <translation>错误已复位：机器人静止</translation>
+        </message>
+        <message>
+            <source>error reset: drives disabled</source>
+            <translation>错误已复位：驱动器已禁用</translation>
+        </message>
+        <message>
+            <source>client heartbeat lost: motion stopped on its path (Resume to continue)</source>
+            <translation>客户端心跳丢失：运动已在路径上停止（按“继续”恢复）</translation>
+        </message>
+        <message>
+            <source>the robot moved since this motion was planned; send it again</source>
+            <translation>规划此运动后机器人已移动；请重新发送</translation>
+        </message>
+        <message>
+            <source>hold-to-run released: jog stopping</source>
+            <translation>按住运行已松开：点动正在停止</translation>
+        </message>
+        <message>
+            <source>hold-to-run released: motion paused on its path (resume to continue)</source>
+            <translation>按住运行已松开：运动在路径上暂停（继续即可恢复）</translation>
+        </message>
+        <message>
+            <source>emergency stop</source>
+            <translation>急停</translation>
+        </message>
+        <message>
+            <source>client heartbeat is back</source>
+            <translation>客户端心跳已恢复</translation>
+        </message>
+        <message>
+            <source>the motion worker thread ended</source>
+            <translation>运动工作线程已结束</translation>
+        </message>
+        <message>
+            <source>the motion process closed its channel</source>
+            <translation>运动进程关闭了通信通道</translation>
+        </message>
+        <message>
+            <source>controller responding again</source>
+            <translation>控制器已恢复响应</translation>
+        </message>
+        <message>
+            <source>emergency stop pressed with no motion controller connected</source>
+            <translation>未连接运动控制器时按下了急停</translation>
+        </message>
+        <message>
+            <source>the motion process ended</source>
+            <translation>运动进程已结束</translation>
         </message>
         <message>
             <source>connecting to the motion controller</source>
@@ -2258,12 +2369,48 @@ STOP</source>
             <translation>手动模式：请按住使能（按住运行）开关以{0}</translation>
         </message>
         <message>
+            <source>run from line {0}</source>
+            <translation>从第 {0} 行运行</translation>
+        </message>
+        <message>
             <source>line {0}'s motion is paused on its path: stop the program first, then run it from the start</source>
             <translation>第 {0} 行的运动在路径上暂停：请先停止程序，然后从头运行</translation>
         </message>
         <message>
             <source>line {0}'s motion is paused on its path: stop the program first, then run from line {1}</source>
             <translation>第 {0} 行的运动在路径上暂停：请先停止程序，然后从第 {1} 行运行</translation>
+        </message>
+        <message>
+            <source>unknown command {0}</source>
+            <translation>未知命令 {0}</translation>
+        </message>
+        <message>
+            <source>internal error while handling {0}: the robot is braking</source>
+            <translation>处理 {0} 时发生内部错误：机器人正在制动</translation>
+        </message>
+        <message>
+            <source>{0}: braking, drives will be disabled</source>
+            <translation>{0}：正在制动，驱动器将被禁用</translation>
+        </message>
+        <message>
+            <source>operating mode {0}</source>
+            <translation>操作模式 {0}</translation>
+        </message>
+        <message>
+            <source>controller lost: {0}</source>
+            <translation>控制器丢失：{0}</translation>
+        </message>
+        <message>
+            <source>the motion process ended (exit code {0})</source>
+            <translation>运动进程已结束（退出码 {0}）</translation>
+        </message>
+        <message>
+            <source>controller not responding: no new status for {0} s</source>
+            <translation>控制器无响应：{0} 秒内没有新的状态</translation>
+        </message>
+        <message>
+            <source>the motion controller did not start: {0}</source>
+            <translation>运动控制器未能启动：{0}</translation>
         </message>
         <message>
             <source>no motion controller: {0}</source>

@@ -115,7 +115,8 @@ def _sources() -> list[Path]:
 
     motion = Path(g.__file__ or "").parent
     return [Path(g.__file__ or ""), Path(ex.__file__ or ""), motion / "worker.py",
-            motion / "handlers.py", motion / "cell.py", Path(__file__).with_name("controller.py")]
+            motion / "handlers.py", motion / "cell.py", motion / "jogs.py",
+            motion / "status_builder.py", Path(__file__).with_name("controller.py")]
 
 
 # Calls whose message argument an operator reads: (function name, argument index).
@@ -139,9 +140,15 @@ def _message_nodes(tree: Any) -> list[Any]:
         elif (isinstance(node, ast.Assign) and len(node.targets) == 1
               and getattr(node.targets[0], "attr", "") == "failure"):
             out.append(node.value)      # the controller's "why it is not connected"
-        elif isinstance(node, ast.FunctionDef) and node.name.startswith("_needs"):
+        elif isinstance(node, ast.FunctionDef) and (node.name.startswith("_needs")
+                                                     or node.name.endswith("_refusal")):
             out.extend(sub.value for sub in ast.walk(node)
                        if isinstance(sub, ast.Return) and sub.value is not None)
+        elif isinstance(node, ast.FunctionDef) and node.name == "warnings_at":
+            # The status warnings (near a singularity or a limit).
+            out.extend(sub.args[0] for sub in ast.walk(node)
+                       if isinstance(sub, ast.Call) and getattr(sub.func, "attr", "") == "append"
+                       and sub.args)
     return out
 
 

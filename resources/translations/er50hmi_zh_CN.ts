@@ -84,7 +84,7 @@
         </message>
         <message>
             <source>In {0}</source>
-            <translation>{0} 下</translation>
+            <translation>{0}下</translation>
         </message>
         <message>
             <source>The TCP is the origin of the tool frame; the jog follows the tool's axes shown above</source>
@@ -645,6 +645,10 @@
         <message>
             <source>{0}: step done</source>
             <translation>{0}：本步完成</translation>
+        </message>
+        <message>
+            <source>{0}: step paused — the hold-to-run lease lapsed (the window did not respond in time); release and press {0} again to finish it</source>
+            <translation>{0}：单步已暂停 — 按住运行授权已失效（窗口未及时响应）；请松开后再次按 {0} 完成</translation>
         </message>
         <message>
             <source>{0} stopped: error stop ({1})</source>
@@ -1756,6 +1760,22 @@ STOP</source>
             <translation>姿态配置</translation>
         </message>
         <message>
+            <source>Show</source>
+            <translation>显示</translation>
+        </message>
+        <message>
+            <source>Pose</source>
+            <translation>位姿</translation>
+        </message>
+        <message>
+            <source>Joints</source>
+            <translation>关节</translation>
+        </message>
+        <message>
+            <source>Pose and joints</source>
+            <translation>位姿和关节角</translation>
+        </message>
+        <message>
             <source>Record</source>
             <translation>记录</translation>
         </message>
@@ -2289,6 +2309,14 @@ STOP</source>
             <translation>控制器已恢复响应</translation>
         </message>
         <message>
+            <source>the wrist centre is on the J1 axis (shoulder singularity): jog J2 or J3 away first</source>
+            <translation>腕部中心位于 J1 轴上（肩部奇异点）：请先点动 J2 或 J3 离开</translation>
+        </message>
+        <message>
+            <source>near the elbow singularity (arm stretched)</source>
+            <translation>接近肘部奇异点（手臂伸直）</translation>
+        </message>
+        <message>
             <source>emergency stop pressed with no motion controller connected</source>
             <translation>未连接运动控制器时按下了急停</translation>
         </message>
@@ -2407,6 +2435,30 @@ STOP</source>
         <message>
             <source>controller not responding: no new status for {0} s</source>
             <translation>控制器无响应：{0} 秒内没有新的状态</translation>
+        </message>
+        <message>
+            <source>jog direction must be +1 or -1, not {0}</source>
+            <translation>点动方向必须为 +1 或 -1，而不是 {0}</translation>
+        </message>
+        <message>
+            <source>the wrist is singular (J5 = {0} deg): Cartesian jog is not possible here; jog J5 away from 0 first (joint jog)</source>
+            <translation>腕部奇异（J5 = {0} 度）：此处无法笛卡尔点动；请先用关节点动使 J5 离开 0</translation>
+        </message>
+        <message>
+            <source>the arm is stretched (elbow singularity, J3 = {0} deg): jog J3 away first</source>
+            <translation>手臂伸直（肘部奇异点，J3 = {0} 度）：请先点动 J3 离开</translation>
+        </message>
+        <message>
+            <source>near the wrist singularity (J5 = {0} deg)</source>
+            <translation>接近腕部奇异点（J5 = {0} 度）</translation>
+        </message>
+        <message>
+            <source>near the shoulder singularity ({0} mm from the J1 axis)</source>
+            <translation>接近肩部奇异点（距 J1 轴 {0} mm）</translation>
+        </message>
+        <message>
+            <source>J{0} within {1} deg of its range limit</source>
+            <translation>J{0} 距行程极限不足 {1} 度</translation>
         </message>
         <message>
             <source>the motion controller did not start: {0}</source>

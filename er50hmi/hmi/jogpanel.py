@@ -17,7 +17,7 @@ import json
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from PySide6.QtCore import QEvent, QObject, Signal
+from PySide6.QtCore import QEvent, QObject, Qt, Signal
 from PySide6.QtGui import QFont, QFontMetrics, QKeyEvent, QKeySequence
 from PySide6.QtWidgets import (
     QAbstractSpinBox,
@@ -37,7 +37,8 @@ from er50hmi.hmi.controller import CellController
 from er50hmi.hmi.i18n import reason_text
 from er50hmi.hmi.widgets import Lamp
 from er50hmi.motion import commands as c
-from er50hmi.motion.guards import JOG_STEPS
+from er50hmi.motion import guards
+from er50hmi.motion.guards import JOG_STEPS, Verdict
 from er50hmi.motion.status import (
     Event,
     EventCode,
@@ -241,7 +242,7 @@ class JogSession(QObject):
         if source is None or source is not self.source:
             return
         self.source = None
-        why = cause or self.cause or self.tr("released")
+        why = self.cause or cause or self.tr("released")
         self.released_by = why
         self.ctl.release_hold(source)
         if self.running:
@@ -297,6 +298,14 @@ class JogSession(QObject):
         if ev.code in (EventCode.LEASE, EventCode.CLIENT_LOST) and self.source is not None:
             # Still held here, yet the controller saw the lease end: the GUI stalled.
             self.lapsed = True
+            if self.motion_id == self.step_id:
+                # A step pauses on its way (a jog reports when it stands still); only a
+                # new press goes on, never the old one coming back to life.
+                label = self.label
+                self.running = False
+                self._say("error", lambda: self.tr(
+                    "{0}: step paused — the hold-to-run lease lapsed (the window did not "
+                    "respond in time); release and press {0} again to finish it").format(label))
 
     def _on_status(self, s: Status) -> None:
         if not self.running:
@@ -322,6 +331,49 @@ class JogSession(QObject):
             label = self.label
             self._finish("error", lambda: self.tr(
                 "{0} stopped: the motion controller is gone").format(label))
+
+
+class EndCause(QObject):
+    """Watches jog buttons to tell how a press ended (the HoldButton only says that it
+    did): an event filter sees each event before the button acts on it."""
+
+    def __init__(self, parent: QObject | None = None) -> None:
+        super().__init__(parent)
+        self.last: dict[int, str] = {}
+
+    def watch(self, button: QWidget) -> None:
+        button.installEventFilter(self)
+
+    def take(self, button: QWidget) -> str:
+        return self.last.pop(id(button), "")
+
+    def eventFilter(self, obj: QObject, e: QEvent) -> bool:
+        t = e.type()
+        why = ""
+        if t == QEvent.Type.MouseButtonRelease:
+            why = self.tr("released")
+        elif t == QEvent.Type.Leave:
+            why = self.tr("the pointer left the button")
+        elif t == QEvent.Type.MouseMove and isinstance(obj, QWidget):
+            pos = e.position().toPoint()  # type: ignore[attr-defined]
+            if not obj.rect().contains(pos):
+                why = self.tr("the pointer left the button")
+        elif t == QEvent.Type.FocusOut:
+            window = getattr(e, "reason", lambda: None)() in (
+                Qt.FocusReason.ActiveWindowFocusReason, Qt.FocusReason.PopupFocusReason)
+            why = (self.tr("the window lost focus") if window
+                   else self.tr("the button lost the keyboard focus"))
+        elif t == QEvent.Type.Hide:
+            why = self.tr("the button was hidden")
+        elif t == QEvent.Type.EnabledChange:
+            why = self.tr("the button was disabled")
+        elif t == QEvent.Type.TouchCancel:
+            why = self.tr("the touch was cancelled")
+        elif t in (QEvent.Type.TouchEnd, QEvent.Type.KeyRelease):
+            why = self.tr("released")
+        if why and getattr(obj, "holding", False):
+            self.last[id(obj)] = why
+        return False
 
 
 class _KeyToken:
@@ -432,6 +484,40 @@ class KeyJog(QObject):
                 self._start(name, token)
             return True
         return False
+
+
+def apply_verdict(widget: QWidget, verdict: Verdict, tip: str = "") -> None:
+    """As :func:`er50hmi.hmi.widgets.show_verdict`, touching the widget only when its
+    state changes (a jog page judges twelve buttons on every status)."""
+    enabled = bool(verdict)
+    text = tip if enabled else reason_text(verdict.reason)
+    if widget.isEnabled() != enabled:
+        widget.setEnabled(enabled)
+    if widget.toolTip() != text:
+        widget.setToolTip(text)
+
+
+def set_text(label: QLabel, text: str) -> None:
+    if label.text() != text:
+        label.setText(text)
+
+
+def set_tip(widget: QWidget, text: str) -> None:
+    if widget.toolTip() != text:
+        widget.setToolTip(text)
+
+
+def page_lock(ctl: CellController, s: Status) -> str:
+    """Why no jog at all can start here (the core's words, untranslated), or '' —
+    only for page-wide causes (mode, power, e-stop, error, the link), never for a
+    motion of the page's own, so the line does not come and go during a jog."""
+    v = ctl.verdict(guards.can_jog, 1, 0)
+    if v:
+        return ""
+    page_wide = (not ctl.connected or s.mode is not c.OperatingMode.MANUAL or not s.powered
+                 or s.estop_latched or s.stop_held
+                 or s.group_state in (GroupState.ERROR_STOP, GroupState.DISABLED))
+    return v.reason if page_wide else ""
 
 
 def why_lamp() -> Lamp:

@@ -26,9 +26,21 @@ from PySide6.QtWidgets import (
 
 from er50hmi.hmi.context import AppContext
 from er50hmi.hmi.i18n import reason_text
-from er50hmi.hmi.jogpanel import KEYS_SETTING, JogSession, KeyJog, SpeedModeBar, StepBar, why_lamp
+from er50hmi.hmi.jogpanel import (
+    KEYS_SETTING,
+    EndCause,
+    JogSession,
+    KeyJog,
+    SpeedModeBar,
+    StepBar,
+    apply_verdict,
+    page_lock,
+    set_text,
+    set_tip,
+    why_lamp,
+)
 from er50hmi.hmi.pages.base import Page
-from er50hmi.hmi.widgets import HoldButton, show_verdict
+from er50hmi.hmi.widgets import HoldButton
 from er50hmi.motion import commands as c
 from er50hmi.motion import guards
 from er50hmi.motion.status import Status
@@ -57,6 +69,7 @@ class CartesianJogPage(Page):
         super().__init__(ctx, parent)
         ctl = ctx.controller
         self.session = JogSession(ctl, self)
+        self.end_cause = EndCause(self)
         self._frames: tuple[str, ...] = ()
 
         outer = QVBoxLayout(self)
@@ -95,7 +108,6 @@ class CartesianJogPage(Page):
         self.lock.setProperty("warning", "true")
         self.lock.setWordWrap(True)
         self.lock.hide()
-        outer.addWidget(self.lock)
 
         warn_row = QHBoxLayout()
         warn_row.setSpacing(8)
@@ -110,7 +122,6 @@ class CartesianJogPage(Page):
         warn_row.addWidget(self.to_joint, 0, Qt.AlignmentFlag.AlignVCenter)
         self.warning.hide()
         self.to_joint.hide()
-        outer.addLayout(warn_row)
 
         self.box = QGroupBox()
         grid = QGridLayout(self.box)
@@ -136,7 +147,9 @@ class CartesianJogPage(Page):
                 b.setProperty("jog", "true")
                 b.hold_started.connect(
                     lambda a=axis, d=direction, b=b: self._press(a, d, b))
-                b.hold_ended.connect(lambda b=b: self.session.release(b))
+                b.hold_ended.connect(
+                    lambda b=b: self.session.release(b, self.end_cause.take(b)))
+                self.end_cause.watch(b)
                 self.buttons[(axis, direction)] = b
                 grid.addWidget(b, row, col)
             for store, col in ((self.in_frame, 3), (self.in_base, 4)):
@@ -148,6 +161,8 @@ class CartesianJogPage(Page):
                 grid.addWidget(lab, row, col)
         grid.setColumnStretch(5, 1)
         outer.addWidget(self.box)
+        outer.addWidget(self.lock)
+        outer.addLayout(warn_row)
 
         self.why = why_lamp()
         self.session.changed.connect(self._show_why)
@@ -170,6 +185,7 @@ class CartesianJogPage(Page):
         return self.tr("Jog (Cartesian)")
 
     def retranslate(self) -> None:
+        self._tips: dict[object, str] = {}   # translated tooltips, built once per language
         self.speed.retranslate()
         self.steps.retranslate()
         self.box.setTitle(self.tr("TCP"))
@@ -220,7 +236,7 @@ class CartesianJogPage(Page):
             self.frame.blockSignals(True)
             self.frame.setCurrentIndex(i)
             self.frame.blockSignals(False)
-        show_verdict(self.frame, self.ctx.controller.verdict(guards.can_select_frame, s.frame),
+        apply_verdict(self.frame, self.ctx.controller.verdict(guards.can_select_frame, s.frame),
                      self.tr("The frame whose axes the Cartesian jog follows"))
 
     def frame_axes(self, s: Status) -> np.ndarray:
@@ -285,22 +301,24 @@ class CartesianJogPage(Page):
 
     # ---- the status -------------------------------------------------------------------------
     def refresh(self, s: Status) -> None:
+        if not self.isVisible():
+            return   # showEvent catches up; a hidden page costs the GUI thread nothing
         ctl = self.ctx.controller
         self._sync_frames(s)
         frame = self._frame_text(s.frame)
         in_tool = s.frame == "tool"
-        self.head_frame.setText(self.tr("In {0}").format(frame))
+        set_text(self.head_frame, self.tr("In {0}").format(frame))
         pose_f = s.tcp_pose if s.frame == "base" else s.tcp_pose_frame
         for k, axis in enumerate(AXES):
             unit = "°" if axis in _ROTATIONS else " mm"
-            self.in_base[axis].setText(f"{s.tcp_pose[k]:.3f}{unit}")
+            set_text(self.in_base[axis], f"{s.tcp_pose[k]:.3f}{unit}")
             # The TCP is the tool frame's origin: its pose there says nothing.
-            self.in_frame[axis].setText("—" if in_tool else f"{pose_f[k]:.3f}{unit}")
-        self.in_frame[AXES[0]].setToolTip(
+            set_text(self.in_frame[axis], "—" if in_tool else f"{pose_f[k]:.3f}{unit}")
+        set_tip(self.in_frame[AXES[0]],
             self.tr("The TCP is the origin of the tool frame; the jog follows the tool's "
                     "axes shown above") if in_tool else "")
         r = self.frame_axes(s)
-        self.axes_text.setText(self.tr("Jog axes in base:") + "  " + "   ".join(
+        set_text(self.axes_text, self.tr("Jog axes in base:") + "  " + "   ".join(
             f"+{n} ({r[0, j]:+.3f}, {r[1, j]:+.3f}, {r[2, j]:+.3f})"
             for j, n in enumerate("XYZ")))
         self._show_warning(s)
@@ -310,12 +328,16 @@ class CartesianJogPage(Page):
                 continue   # re-judging the held button would end its press
             name = jog_name(axis, direction)
             if self.session.paused_step(name):
-                show_verdict(b, ctl.verdict(guards.can_resume),
+                apply_verdict(b, ctl.verdict(guards.can_resume),
                              self.tr("Press and hold to finish the paused step"))
                 continue
             v = (ctl.verdict(guards.can_jog_cartesian, axis) if step is None
                  else ctl.verdict(guards.can_jog_step, axis, direction, step))
-            show_verdict(b, v, self._tip(axis, direction, step, frame))
+            key = (axis, direction, step, frame)
+            tip = self._tips.get(key)
+            if tip is None:
+                tip = self._tips[key] = self._tip(axis, direction, step, frame)
+            apply_verdict(b, v, tip)
         self._show_lock(s)
 
     def _tip(self, axis: c.CartesianAxis, direction: int, step: float | None,
@@ -346,11 +368,11 @@ class CartesianJogPage(Page):
         self.to_joint.setVisible(bool(parts) and way_out)
 
     def _show_lock(self, s: Status) -> None:
-        v = self.ctx.controller.verdict(guards.can_jog, 1, 0)
-        locked = not v and not (s.moving or s.paused or s.queued)
-        if locked:
-            text = reason_text(v.reason)
+        """A page-wide reason when no jog can start (AUTOMATIC, power, e-stop, link)."""
+        why = page_lock(self.ctx.controller, s)
+        if why:
+            text = reason_text(why)
             if s.mode is c.OperatingMode.AUTOMATIC:
                 text = self.tr("AUTOMATIC: jog is refused ({0})").format(text)
-            self.lock.setText(self.tr("Jog locked: {0}").format(text))
-        self.lock.setVisible(locked)
+            set_text(self.lock, self.tr("Jog locked: {0}").format(text))
+        self.lock.setVisible(bool(why))

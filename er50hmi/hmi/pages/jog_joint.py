@@ -10,6 +10,8 @@ last jog stopped. In AUTOMATIC the page is locked, with the guards' reason shown
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 from PySide6.QtCore import QEvent, QRectF, QSize, Qt
 from PySide6.QtGui import QColor, QFont, QPainter, QPen
 from PySide6.QtWidgets import (
@@ -24,9 +26,21 @@ from PySide6.QtWidgets import (
 
 from er50hmi.hmi.context import AppContext
 from er50hmi.hmi.i18n import reason_text
-from er50hmi.hmi.jogpanel import KEYS_SETTING, JogSession, KeyJog, SpeedModeBar, StepBar, why_lamp
+from er50hmi.hmi.jogpanel import (
+    KEYS_SETTING,
+    EndCause,
+    JogSession,
+    KeyJog,
+    SpeedModeBar,
+    StepBar,
+    apply_verdict,
+    page_lock,
+    set_text,
+    set_tip,
+    why_lamp,
+)
 from er50hmi.hmi.pages.base import Page
-from er50hmi.hmi.widgets import HoldButton, Lamp, show_verdict
+from er50hmi.hmi.widgets import HoldButton, Lamp
 from er50hmi.motion import commands as c
 from er50hmi.motion import guards
 from er50hmi.motion.status import AxisState, Status
@@ -126,6 +140,7 @@ class JointJogPage(Page):
         super().__init__(ctx, parent)
         ctl = ctx.controller
         self.session = JogSession(ctl, self)
+        self.end_cause = EndCause(self)
         robot = ctx.plan.robot
         self._lo = tuple(float(v) for v in robot.min_deg)
         self._hi = tuple(float(v) for v in robot.max_deg)
@@ -148,7 +163,6 @@ class JointJogPage(Page):
         self.lock.setProperty("warning", "true")
         self.lock.setWordWrap(True)
         self.lock.hide()
-        outer.addWidget(self.lock)
 
         self.box = QGroupBox()
         grid = QGridLayout(self.box)
@@ -181,7 +195,9 @@ class JointJogPage(Page):
                 b.setProperty("jog", "true")
                 b.hold_started.connect(
                     lambda a=axis, d=direction, b=b: self._press(a, d, b))
-                b.hold_ended.connect(lambda b=b: self.session.release(b))
+                b.hold_ended.connect(
+                    lambda b=b: self.session.release(b, self.end_cause.take(b)))
+                self.end_cause.watch(b)
                 self.buttons[(axis, direction)] = b
                 grid.addWidget(b, row, col)
             bar = RangeBar()
@@ -209,6 +225,7 @@ class JointJogPage(Page):
             grid.addWidget(lamp, row, 6)
         grid.setColumnStretch(2, 1)
         outer.addWidget(self.box)
+        outer.addWidget(self.lock)
 
         self.why = why_lamp()
         self.session.changed.connect(self._show_why)
@@ -231,6 +248,7 @@ class JointJogPage(Page):
         return self.tr("Jog (joint)")
 
     def retranslate(self) -> None:
+        self._texts: dict[object, str] = {}   # translated per-status strings, by key
         self.speed.retranslate()
         self.steps.retranslate()
         self.box.setTitle(self.tr("Joints"))
@@ -310,34 +328,51 @@ class JointJogPage(Page):
         return self._lo, self._hi
 
     def refresh(self, s: Status) -> None:
+        if not self.isVisible():
+            return   # showEvent catches up; a hidden page costs the GUI thread nothing
         ctl = self.ctx.controller
         lo, hi = self._ranges(s)
         for axis in AXES:
             i = axis - 1
-            self.actual[axis].setText(f"{s.joints_deg[i]:.3f}°")
-            self.commanded[axis].setText(f"{s.cmd_joints_deg[i]:.3f}°")
+            set_text(self.actual[axis], f"{s.joints_deg[i]:.3f}°")
+            set_text(self.commanded[axis], f"{s.cmd_joints_deg[i]:.3f}°")
             self.bars[axis].set_values(lo[i], hi[i], s.joints_deg[i], s.cmd_joints_deg[i])
-            self.bars[axis].setToolTip(self.tr("J{0}: range {1:g} … {2:g} deg").format(
-                axis, lo[i], hi[i]))
+            set_tip(self.bars[axis], self._cached(
+                ("range", axis, lo[i], hi[i]),
+                lambda a=axis, lo_=lo[i], hi_=hi[i]: self.tr(
+                    "J{0}: range {1:g} … {2:g} deg").format(a, lo_, hi_)))
             st = s.axis_states[i] if i < len(s.axis_states) else AxisState.DISABLED
             lamp = self.lamps[axis]
             lamp.set_level(_LAMP_LEVEL.get(st, "off"), self._state_text(st))
-            lamp.setToolTip(self.tr("J{0} PLCopen state: {1}").format(axis, st.value))
+            set_tip(lamp, self._cached(("state", axis, st), lambda a=axis, st_=st: self.tr(
+                "J{0} PLCopen state: {1}").format(a, st_.value)))
         step = self.steps.step
         for (axis, direction), b in self.buttons.items():
             if b.holding or b is self.session.source:
                 continue   # re-judging the held button would end its press
             name = jog_name(axis, direction)
             if self.session.paused_step(name):
-                show_verdict(b, ctl.verdict(guards.can_resume),
+                apply_verdict(b, ctl.verdict(guards.can_resume),
                              self.tr("Press and hold to finish the paused step"))
                 continue
             v = (ctl.verdict(guards.can_jog, axis, direction) if step is None
                  else ctl.verdict(guards.can_jog_step, axis, direction, step))
-            show_verdict(b, v, self._tip(axis, direction, step))
+            apply_verdict(b, v, self._cached((axis, direction, step),
+                                             lambda a=axis, d=direction, st_=step:
+                                             self._tip(a, d, st_)))
         self._show_lock(s)
 
+    def _cached(self, key: object, make: Callable[..., str]) -> str:
+        """A translated string built once per language (refresh runs on every status)."""
+        text = self._texts.get(key)
+        if text is None:
+            text = self._texts[key] = make()
+        return text
+
     def _state_text(self, st: AxisState) -> str:
+        return self._cached(st, lambda: self._state_name(st))
+
+    def _state_name(self, st: AxisState) -> str:
         names = {"Disabled": self.tr("Disabled"), "Standstill": self.tr("Standstill"),
                  "Homing": self.tr("Homing"), "Discrete": self.tr("Discrete"),
                  "Continuous": self.tr("Continuous"), "Stopping": self.tr("Stopping"),
@@ -353,11 +388,10 @@ class JointJogPage(Page):
 
     def _show_lock(self, s: Status) -> None:
         """A page-wide reason when no jog can start (AUTOMATIC, power, e-stop, link)."""
-        v = self.ctx.controller.verdict(guards.can_jog, 1, 0)
-        locked = not v and not (s.moving or s.paused or s.queued)
-        if locked:
-            text = reason_text(v.reason)
+        why = page_lock(self.ctx.controller, s)
+        if why:
+            text = reason_text(why)
             if s.mode is c.OperatingMode.AUTOMATIC:
                 text = self.tr("AUTOMATIC: jog is refused ({0})").format(text)
-            self.lock.setText(self.tr("Jog locked: {0}").format(text))
-        self.lock.setVisible(locked)
+            set_text(self.lock, self.tr("Jog locked: {0}").format(text))
+        self.lock.setVisible(bool(why))

@@ -57,6 +57,7 @@ RUNNING_COLOR = "#c8f0c8"
 PAUSED_COLOR = "#ffe2a8"
 CURRENT_LINE_COLOR = "#eef3fb"
 FIND_COLOR = "#fff176"
+_MARKS = 32     # margin pixels right of the numbers: breakpoint dot, then the run arrow
 
 
 class _Margin(QWidget):
@@ -122,7 +123,7 @@ class CodeEditor(QPlainTextEdit):
     # ---- margin -----------------------------------------------------------------------
     def margin_width(self) -> int:
         digits = max(3, len(str(max(1, self.blockCount()))))
-        return 22 + 6 + self.fontMetrics().horizontalAdvance("9") * digits
+        return _MARKS + 6 + self.fontMetrics().horizontalAdvance("9") * digits
 
     def _update_margin_width(self, *_: object) -> None:
         self.setViewportMargins(self.margin_width(), 0, 0, 0)
@@ -169,7 +170,7 @@ class CodeEditor(QPlainTextEdit):
                 line = block.blockNumber() + 1
                 sev = diag_lines.get(line)
                 p.setPen(QColor(SEVERITY_COLORS[sev]) if sev else QColor("#7b8494"))
-                p.drawText(0, top, width - 22, fm.height(),
+                p.drawText(0, top, width - _MARKS, fm.height(),
                            int(Qt.AlignmentFlag.AlignRight | Qt.AlignmentFlag.AlignVCenter),
                            str(line))
                 cy = top + fm.height() // 2
@@ -177,11 +178,11 @@ class CodeEditor(QPlainTextEdit):
                     valid = self._statement_lines is None or line in self._statement_lines
                     p.setPen(QColor("#9b1c1c"))
                     p.setBrush(QColor("#e53935") if valid else QColor("#f3b5b5"))
-                    p.drawEllipse(width - 18, cy - 6, 12, 12)
+                    p.drawEllipse(width - _MARKS + 2, cy - 6, 12, 12)
                 if line == self._running_line:
                     p.setPen(Qt.PenStyle.NoPen)
                     p.setBrush(QColor("#e09000") if self._paused else QColor("#1b8a3a"))
-                    x = width - 19
+                    x = width - 14
                     p.drawPolygon(QPolygon([QPoint(x, cy - 6), QPoint(x + 13, cy),
                                             QPoint(x, cy + 6)]))
             top += h

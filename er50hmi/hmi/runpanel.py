@@ -349,7 +349,8 @@ class RunPanel(QWidget):
 
     def show_state(self, st: ExecutorStatus | None, name: str) -> None:
         if st is None:
-            self.state.set_level("off", self.tr("No program compiled"))
+            self.state.set_level("off", self.tr("Idle — not started"))
+            self.line.setText("—")
             return
         level = {RunState.IDLE: "off", RunState.RUNNING: "ok", RunState.STEPPING: "busy",
                  RunState.PAUSED: "warn", RunState.STOPPED: "warn",

@@ -11,7 +11,6 @@ import time
 from pathlib import Path
 from typing import Any
 
-import pytest
 from PySide6.QtCore import Qt
 
 from er50hmi.hmi.document import ProgramDocument
@@ -294,7 +293,9 @@ def test_file_manager_names_unsaved_changes_disk_changes(hmi) -> None:
     dialogs.confirms.append(False)
     assert not page.save_current()
     assert path.read_text(encoding="utf-8") == "Wait 3;\n"
+    dialogs.confirms.append(True)    # discard the unsaved edit: asked first
     hmi.qtbot.mouseClick(tab.bar.reload, Qt.MouseButton.LeftButton)
+    assert "Discard the unsaved changes" in dialogs.asked[-1]
     assert tab.doc.text() == "Wait 3;\n" and not tab.doc.modified and not tab.bar.isVisible()
     # Save as, Rename (names checked by the store), Delete (asks first)
     dialogs.names.append("copy one")
@@ -311,12 +312,10 @@ def test_file_manager_names_unsaved_changes_disk_changes(hmi) -> None:
     assert page.delete_program() and not (folder / "renamed.txt").exists()
     assert page.tabs.count() == 0 and docs[-1] is None
     assert page.empty.isVisible()
-
-
-@pytest.mark.parametrize("lang", ["en"])
-def test_splitter_sizes_are_saved(hmi, lang) -> None:
-    page, _ = _page(hmi)
-    page.split_v.setSizes([300, 120, 200])
+    # the splitter sizes are kept in the settings
+    page.split_h.setSizes([220, 500])
     page._save_splitters()
-    raw = hmi.ctx.settings.value("program/splitter")
-    assert '"v"' in str(raw)
+    assert '"h": [220' in str(hmi.ctx.settings.value("program/splitter"))
+    page.split_h.setSizes([100, 620])
+    page._restore_splitters()
+    assert page.split_h.sizes()[0] == 220

@@ -258,7 +258,7 @@ class ProgramPage(Page):
         self.split_h.addWidget(self.files)
         self.split_h.addWidget(center)
         self.split_h.setStretchFactor(1, 1)
-        self.split_h.setSizes([175, 600])
+        self.split_h.setSizes([200, 600])
         self.split_v = QSplitter(Qt.Orientation.Vertical)
         self.split_v.addWidget(self.split_h)
         self.split_v.addWidget(pbox)
@@ -303,6 +303,9 @@ class ProgramPage(Page):
                                        self.tr("Message")])
         self.empty.setText(self.tr("No program open.\nDouble-click a program in the list, "
                                    "or press New or Open…"))
+        for tab in self.tab_list():
+            tab.bar.reload.setText(self.tr("Reload"))
+            tab.bar.keep.setText(self.tr("Keep mine"))
         self.files.retranslate()
         self.find_bar.retranslate()
         self.panel.retranslate()
@@ -720,6 +723,11 @@ class ProgramPage(Page):
     def reload_tab(self, tab: _Tab) -> None:
         if tab.doc.lock_reason:
             self.show_message(tab.doc.lock_reason)
+            return
+        if tab.doc.modified and not self.confirm(
+                self.tr("Reload program"),
+                self.tr("Discard the unsaved changes of {0} and reload it from disk?").format(
+                    tab.doc.name)):
             return
         why = tab.doc.reload()
         if why:

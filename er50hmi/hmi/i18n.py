@@ -121,7 +121,8 @@ def _sources() -> list[Path]:
 
 # Calls whose message argument an operator reads: (function name, argument index).
 _MESSAGE_CALLS = {"_no": -1, "Verdict": -1, "_event": -1, "_reply": -1, "Event": 3,
-                  "_error_stop": -1, "_robot_ready": -1, "_mark_lost": -1}
+                  "_error_stop": -1, "_robot_ready": -1, "_mark_lost": -1,
+                  "ControllerLost": -1}
 # Words the core puts into its messages ("operating mode AUTOMATIC", "already in MANUAL").
 _CORE_WORDS = ("MANUAL", "AUTOMATIC")
 
@@ -138,7 +139,8 @@ def _message_nodes(tree: Any) -> list[Any]:
             if i is not None and len(node.args) > (i if i >= 0 else -i - 1):
                 out.append(node.args[i])
         elif (isinstance(node, ast.Assign) and len(node.targets) == 1
-              and getattr(node.targets[0], "attr", "") == "failure"):
+              and (getattr(node.targets[0], "attr", "") == "failure"
+                   or getattr(node.targets[0], "id", "") == "why")):
             out.append(node.value)      # the controller's "why it is not connected"
         elif isinstance(node, ast.FunctionDef) and (node.name.startswith("_needs")
                                                      or node.name.endswith("_refusal")):

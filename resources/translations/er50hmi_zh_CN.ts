@@ -2213,6 +2213,14 @@ STOP</source>
             <translation>继续</translation>
         </message>
         <message>
+            <source>hold-to-run released</source>
+            <translation>按住运行已松开</translation>
+        </message>
+        <message>
+            <source>a Pause sent to the controller, or the client heartbeat lost</source>
+            <translation>控制器收到暂停命令，或客户端心跳丢失</translation>
+        </message>
+        <message>
             <source>the program is not running</source>
             <translation>程序未运行</translation>
         </message>
@@ -2301,6 +2309,10 @@ STOP</source>
             <translation>运动工作线程已结束</translation>
         </message>
         <message>
+            <source>the motion process did not start within 30 s</source>
+            <translation>运动进程未能在 30 秒内启动</translation>
+        </message>
+        <message>
             <source>the motion process closed its channel</source>
             <translation>运动进程关闭了通信通道</translation>
         </message>
@@ -2315,6 +2327,10 @@ STOP</source>
         <message>
             <source>near the elbow singularity (arm stretched)</source>
             <translation>接近肘部奇异点（手臂伸直）</translation>
+        </message>
+        <message>
+            <source>the motion controller is not connected yet</source>
+            <translation>运动控制器尚未连接</translation>
         </message>
         <message>
             <source>emergency stop pressed with no motion controller connected</source>
@@ -2433,8 +2449,20 @@ STOP</source>
             <translation>运动进程已结束（退出码 {0}）</translation>
         </message>
         <message>
+            <source>the motion worker did not start: {0}</source>
+            <translation>运动工作线程未能启动：{0}</translation>
+        </message>
+        <message>
+            <source>the motion process did not start (exit code {0})</source>
+            <translation>运动进程未能启动（退出码 {0}）</translation>
+        </message>
+        <message>
             <source>controller not responding: no new status for {0} s</source>
             <translation>控制器无响应：{0} 秒内没有新的状态</translation>
+        </message>
+        <message>
+            <source>the motion process did not start: {0}</source>
+            <translation>运动进程未能启动：{0}</translation>
         </message>
         <message>
             <source>jog direction must be +1 or -1, not {0}</source>

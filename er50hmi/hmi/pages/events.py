@@ -30,7 +30,7 @@ from PySide6.QtCore import (
     Qt,
     QTimer,
 )
-from PySide6.QtGui import QColor, QGuiApplication, QKeySequence, QShortcut
+from PySide6.QtGui import QColor, QGuiApplication, QKeySequence, QShortcut, QShowEvent
 from PySide6.QtWidgets import (
     QAbstractItemView,
     QCheckBox,
@@ -299,9 +299,6 @@ class EventsPage(Page):
         hh = self.table.horizontalHeader()
         hh.setSectionResizeMode(QHeaderView.ResizeMode.Interactive)
         hh.setStretchLastSection(True)
-        hh.resizeSection(TIME, self.fontMetrics().horizontalAdvance("00:00:00.000") + 24)
-        hh.resizeSection(SEVERITY, self.fontMetrics().horizontalAdvance("Warning") + 48)
-        hh.resizeSection(CODE, self.fontMetrics().horizontalAdvance("illegal_transition") + 16)
         lay.addWidget(self.table, 1)
         copy = QShortcut(QKeySequence.StandardKey.Copy, self.table)
         copy.activated.connect(self.copy_rows)
@@ -352,7 +349,29 @@ class EventsPage(Page):
         self.clear_button.setToolTip(self.tr(
             "Empty this list; the log keeps every event and new ones still appear"))
         self.model.retranslate()
+        self._size_columns()
         self._show_count()
+
+    def showEvent(self, e: QShowEvent) -> None:
+        # The style sheet's font is known once shown: the columns are sized then.
+        self._size_columns()
+        super().showEvent(e)
+
+    def _size_columns(self) -> None:
+        """Time, severity and code wide enough for their texts (measured on samples, not on
+        the rows: 20,000 rows are never measured)."""
+        body = self.table.fontMetrics()
+        head = self.table.horizontalHeader().fontMetrics()
+        samples = {TIME: ["00:00:00.000"],
+                   SEVERITY: [self.model.severity_name(s) for s in Severity],
+                   CODE: ["illegal_transition", "startup_failed", "internal_error"]}
+        hh = self.table.horizontalHeader()
+        for col, texts in samples.items():
+            title = str(self.model.headerData(col, Qt.Orientation.Horizontal))
+            extra = 40 if col == SEVERITY else 18     # the severity's colour square
+            width = max(max(body.horizontalAdvance(t) for t in texts) + extra,
+                        head.horizontalAdvance(title) + 24)
+            hh.resizeSection(col, width)
 
     def _show_count(self) -> None:
         self.count.setText(self.tr("{0} of {1} shown").format(

@@ -55,6 +55,10 @@
             <translation>基坐标系下</translation>
         </message>
         <message>
+            <source>The TCP orientation as Euler angles a, b, c ({0}, as in the robot file)</source>
+            <translation>TCP 姿态的欧拉角 a、b、c（{0}，与机器人文件一致）</translation>
+        </message>
+        <message>
             <source>Keyboard jog: {0} (hold the key)</source>
             <translation>键盘点动：{0}（按住按键）</translation>
         </message>
@@ -83,8 +87,8 @@
             <translation>已离开本页</translation>
         </message>
         <message>
-            <source>In {0}</source>
-            <translation>{0}下</translation>
+            <source>In {0} (jog frame)</source>
+            <translation>{0}下（点动坐标系）</translation>
         </message>
         <message>
             <source>The TCP is the origin of the tool frame; the jog follows the tool's axes shown above</source>
@@ -1139,6 +1143,14 @@ Replace it?</source>
             <translation>{0} 已在磁盘上被删除。保存即可重新写入。</translation>
         </message>
         <message>
+            <source>Reload program</source>
+            <translation>重新加载程序</translation>
+        </message>
+        <message>
+            <source>Discard the unsaved changes of {0} and reload it from disk?</source>
+            <translation>放弃 {0} 未保存的更改并从磁盘重新加载吗？</translation>
+        </message>
+        <message>
             <source>Reloaded {0}</source>
             <translation>已重新加载 {0}</translation>
         </message>
@@ -1373,8 +1385,8 @@ Replace it?</source>
             <translation>工具 {0} · 坐标系 {1}</translation>
         </message>
         <message>
-            <source>No program compiled</source>
-            <translation>尚未编译程序</translation>
+            <source>Idle — not started</source>
+            <translation>空闲 — 未启动</translation>
         </message>
         <message>
             <source>Idle</source>

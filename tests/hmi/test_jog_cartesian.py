@@ -70,7 +70,7 @@ def test_warning_way_out_x_in_base_step_and_tool_frame(hmi):
     for k in (3, 4, 5):
         assert _angle_diff(after[k], before[k]) < 0.01, (k, before, after)
     assert "released" in page.why.text()
-    assert page.in_base[X].text().startswith(f"{after[0]:.3f}")
+    assert page.in_base[X].text().split()[1] == f"{hmi.status.tcp_pose[0]:.3f}"
 
     # One incremental press of 1 mm: exactly 1 mm along +X.
     hmi.qtbot.mouseClick(page.steps.buttons[1.0], LEFT)
@@ -87,7 +87,7 @@ def test_warning_way_out_x_in_base_step_and_tool_frame(hmi):
     page.frame.setCurrentIndex(i)
     page.frame.activated.emit(i)
     hmi.wait_status(lambda s: s.frame == "tool", 3, "the tool frame selected")
-    hmi.wait(lambda: page.head_frame.text() == "In tool", 2, "the readout header")
+    hmi.wait(lambda: page.head_frame.text().startswith("In tool"), 2, "the readout header")
     assert page.axes_text.text() != base_axes
     assert page.in_frame[X].text() == "—"
     z_tool = page.frame_axes(hmi.status)[:, 2]

@@ -132,11 +132,11 @@ class CartesianJogPage(Page):
         self.head_base = QLabel()
         for lab, col in ((self.head_frame, 3), (self.head_base, 4)):
             lab.setStyleSheet("color: #4a525b; font-size: 10pt;")
-            grid.addWidget(lab, 0, col, Qt.AlignmentFlag.AlignRight)
+            grid.addWidget(lab, 0, col, Qt.AlignmentFlag.AlignLeft)
         self.buttons: dict[tuple[c.CartesianAxis, int], HoldButton] = {}
         self.in_frame: dict[c.CartesianAxis, QLabel] = {}
         self.in_base: dict[c.CartesianAxis, QLabel] = {}
-        mono_w = self.fontMetrics().horizontalAdvance("-88888.888 mm") + 24
+        mono_w = self.fontMetrics().horizontalAdvance("x -88888.888 mm") + 48
         for row, axis in enumerate(AXES, start=1):
             name = QLabel(AXIS_NAMES[axis])
             name.setStyleSheet("font-weight: bold; font-size: 13pt;")
@@ -155,7 +155,8 @@ class CartesianJogPage(Page):
             for store, col in ((self.in_frame, 3), (self.in_base, 4)):
                 lab = QLabel("0.000")
                 lab.setProperty("readout", "true")
-                lab.setAlignment(Qt.AlignmentFlag.AlignRight | Qt.AlignmentFlag.AlignVCenter)
+                # Fixed-width text, left-aligned: the decimal points line up.
+                lab.setAlignment(Qt.AlignmentFlag.AlignLeft | Qt.AlignmentFlag.AlignVCenter)
                 lab.setMinimumWidth(mono_w)
                 store[axis] = lab
                 grid.addWidget(lab, row, col)
@@ -194,6 +195,12 @@ class CartesianJogPage(Page):
         self.to_joint.setText(self.tr("Go to Jog (joint)"))
         self.to_joint.setToolTip(self.tr("Open the joint jog page (the way out named here)"))
         self.head_base.setText(self.tr("In base"))
+        conv = str(getattr(self.ctx.plan.robot, "convention", "")).upper()
+        for axis in _ROTATIONS:
+            for store in (self.in_base, self.in_frame):
+                store[axis].setToolTip(self.tr(
+                    "The TCP orientation as Euler angles a, b, c ({0}, as in the robot "
+                    "file)").format(conv))
         self._keys_text()
         self._show_why()
         self.refresh(self.ctx.controller.status)
@@ -307,19 +314,23 @@ class CartesianJogPage(Page):
         self._sync_frames(s)
         frame = self._frame_text(s.frame)
         in_tool = s.frame == "tool"
-        set_text(self.head_frame, self.tr("In {0}").format(frame))
+        set_text(self.head_frame, self.tr("In {0} (jog frame)").format(frame))
         pose_f = s.tcp_pose if s.frame == "base" else s.tcp_pose_frame
         for k, axis in enumerate(AXES):
+            # The readout is the pose (x y z, Euler a b c): named, since a row's angle is
+            # not the rotation about that row's axis in a zyz convention.
             unit = "°" if axis in _ROTATIONS else " mm"
-            set_text(self.in_base[axis], f"{s.tcp_pose[k]:.3f}{unit}")
+            comp = "xyzabc"[k]
+            set_text(self.in_base[axis], f"{comp} {s.tcp_pose[k]:10.3f}{unit}")
             # The TCP is the tool frame's origin: its pose there says nothing.
-            set_text(self.in_frame[axis], "—" if in_tool else f"{pose_f[k]:.3f}{unit}")
+            set_text(self.in_frame[axis], "—" if in_tool else f"{comp} {pose_f[k]:10.3f}{unit}")
         set_tip(self.in_frame[AXES[0]],
             self.tr("The TCP is the origin of the tool frame; the jog follows the tool's "
                     "axes shown above") if in_tool else "")
         r = self.frame_axes(s)
+        # Non-breaking spaces inside each axis: a narrow page wraps between axes only.
         set_text(self.axes_text, self.tr("Jog axes in base:") + "  " + "   ".join(
-            f"+{n} ({r[0, j]:+.3f}, {r[1, j]:+.3f}, {r[2, j]:+.3f})"
+            f"+{n}\u00a0({r[0, j]:+.2f},\u00a0{r[1, j]:+.2f},\u00a0{r[2, j]:+.2f})"
             for j, n in enumerate("XYZ")))
         self._show_warning(s)
         step = self.steps.step

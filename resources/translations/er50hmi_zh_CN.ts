@@ -777,8 +777,8 @@
     <context>
         <name>KeyCaptureEdit</name>
         <message>
-            <source>Press a key… (Del clears, Esc cancels)</source>
-            <translation>请按一个键…（Del 清除，Esc 取消）</translation>
+            <source>Press a key…</source>
+            <translation>请按键…</translation>
         </message>
     </context>
     <context>
@@ -1645,6 +1645,10 @@ STOP</source>
         <message>
             <source>(none)</source>
             <translation>（无）</translation>
+        </message>
+        <message>
+            <source>Press the key for {0} (Del clears it, Esc cancels)</source>
+            <translation>请按下 {0} 的按键（Del 清除，Esc 取消）</translation>
         </message>
         <message>
             <source>no folder given</source>

@@ -114,7 +114,7 @@ class KeyCaptureEdit(QLineEdit):
         super().__init__(parent)
         self.setReadOnly(True)
         self.key_name: str | None = None      # None: nothing pressed yet
-        self.setPlaceholderText(self.tr("Press a key… (Del clears, Esc cancels)"))
+        self.setPlaceholderText(self.tr("Press a key…"))
 
     def keyPressEvent(self, e: QKeyEvent) -> None:
         key = e.key()
@@ -136,6 +136,7 @@ class _KeyDelegate(QStyledItemDelegate):
     def createEditor(self, parent: QWidget, option: QStyleOptionViewItem,
                      index: QModelIndex | QPersistentModelIndex) -> QWidget:
         ed = KeyCaptureEdit(parent)
+        self.page.editing_key(JOG_ACTIONS[index.row()])
 
         def done() -> None:
             self.commitData.emit(ed)
@@ -261,7 +262,7 @@ class SettingsPage(Page):
         hh = self.keys_table.horizontalHeader()
         hh.setSectionResizeMode(0, QHeaderView.ResizeMode.ResizeToContents)
         hh.setSectionResizeMode(1, QHeaderView.ResizeMode.Stretch)
-        hh.setSectionResizeMode(2, QHeaderView.ResizeMode.ResizeToContents)
+        hh.setSectionResizeMode(2, QHeaderView.ResizeMode.Fixed)
         for row_i, action in enumerate(JOG_ACTIONS):
             for col in range(3):
                 item = QTableWidgetItem()
@@ -346,6 +347,12 @@ class SettingsPage(Page):
             assert page is not None
             page.setText(joint if action in JOINT_ACTIONS else cart)
         self._show_keys()
+        fm = self.keys_table.fontMetrics()
+        probe = KeyCaptureEdit()
+        widest = max(fm.horizontalAdvance(t) for t in (
+            probe.placeholderText(), self.tr("(none)"), self.tr("Key"), "PgDown", "Backspace"))
+        probe.deleteLater()
+        self.keys_table.horizontalHeader().resizeSection(2, widest + 28)
         self.key_set.setText(self.tr("Set key…"))
         self.key_clear.setText(self.tr("Clear key"))
         self.key_clear_all.setText(self.tr("Clear all"))
@@ -405,6 +412,7 @@ class SettingsPage(Page):
         why = self.key_problem(action, name)
         if why:
             self.keys_message.setText(self.tr("Key not set: {0}").format(why))
+            self._set_message_warning(True)
             self.keys_message.show()
             return why
         self.keys_message.hide()
@@ -438,6 +446,19 @@ class SettingsPage(Page):
                 if name else none
             item.setText(shown)
             item.setForeground(Qt.GlobalColor.black if name else Qt.GlobalColor.gray)
+
+    def editing_key(self, action: str) -> None:
+        """The key editor of ``action`` opened: say what to do."""
+        self.keys_message.setText(self.tr("Press the key for {0} (Del clears it, Esc "
+                                          "cancels)").format(action))
+        self._set_message_warning(False)
+        self.keys_message.show()
+
+    def _set_message_warning(self, warn: bool) -> None:
+        if self.keys_message.property("warning") != warn:
+            self.keys_message.setProperty("warning", warn)
+            self.keys_message.style().unpolish(self.keys_message)
+            self.keys_message.style().polish(self.keys_message)
 
     def _current_action(self) -> str | None:
         row = self.keys_table.currentRow()

@@ -101,13 +101,13 @@ def test_language_keys_and_folder_persist_across_a_restart(qtbot, tmp_path):
     finally:
         gen.close()
 
-    # Restart on the same cell folder with no --lang and no --dir (the window alone: the
-    # settings are read before the motion process starts): everything is back.
+    # Restart on the same cell folder with no --lang and no --dir, with --bus (the window
+    # alone: the settings are read before the motion process starts): everything is back.
     from er50hmi.app import CellChoice
     from er50hmi.hmi.main import HmiOptions, build
 
     _app, window, ctx = build(HmiOptions(choice=CellChoice(cell_dir=str(h.cell_dir)),
-                                         page="settings"))
+                                         page="settings", bus_from_command_line=True))
     try:
         window.show()
         qtbot.waitExposed(window)
@@ -119,6 +119,9 @@ def test_language_keys_and_folder_persist_across_a_restart(qtbot, tmp_path):
         assert page.keys_table.item(JOG_ACTIONS.index("Rz+"), 2).text() != "（无）"
         assert ctx.store.folder.resolve() == good.resolve()
         assert page.programs_note.text() == "当前正在使用。"
+        # --bus on the command line: shown, not changeable here, and saying why.
+        assert not page.bus.isEnabled() and "--bus" in page.bus.toolTip()
+        assert page.bus.currentText() == "仿真工作站 (sim)"
     finally:
         window.confirm_close = lambda: True
         window.close()

@@ -569,11 +569,11 @@
         </message>
         <message>
             <source>Power on</source>
-            <translation>上电</translation>
+            <translation>已上电</translation>
         </message>
         <message>
             <source>Power off</source>
-            <translation>下电</translation>
+            <translation>已下电</translation>
         </message>
         <message>
             <source>E-STOP</source>

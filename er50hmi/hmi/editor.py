@@ -112,6 +112,7 @@ class CodeEditor(QPlainTextEdit):
         self._diagnostics: tuple[Diagnostic, ...] = ()
         self._diag_ranges: list[tuple[int, int, Diagnostic]] = []   # doc positions
         self._find_text = ""
+        self._find_flags = QTextDocument.FindFlag(0)
         self._statement_lines: frozenset[int] | None = None
         self.blockCountChanged.connect(self._update_margin_width)
         self.updateRequest.connect(self._update_margin)
@@ -328,10 +329,12 @@ class CodeEditor(QPlainTextEdit):
     def find_text(self, text: str, backward: bool = False, case: bool = False) -> bool:
         """Select the next (previous) occurrence of ``text``, wrapping around."""
         self._find_text = text
+        flags = QTextDocument.FindFlag(0)
+        self._find_flags = (QTextDocument.FindFlag.FindCaseSensitively if case
+                            else QTextDocument.FindFlag(0))
         self._refresh_selections()
         if not text:
             return False
-        flags = QTextDocument.FindFlag(0)
         if backward:
             flags |= QTextDocument.FindFlag.FindBackward
         if case:
@@ -382,7 +385,7 @@ class CodeEditor(QPlainTextEdit):
         if self._find_text and len(self._find_text) >= 1:
             cur = QTextCursor(self.document())
             for _ in range(500):
-                cur = self.document().find(self._find_text, cur)
+                cur = self.document().find(self._find_text, cur, self._find_flags)
                 if cur.isNull():
                     break
                 hit = QTextEdit.ExtraSelection()
@@ -422,6 +425,8 @@ def _token_length(text: str, col: int) -> int:
     """Characters of the token of ``text`` that starts at (0-based) ``col``."""
     if not text:
         return 1
+    # Scan from the column only (a token starts there): a 1 MB line costs no 1 MB scan.
+    text, col = text[col:col + 400], 0
     lexed = tokenize(text)
     for tok in lexed.tokens:
         if int(tok.start_pos or 0) == col:

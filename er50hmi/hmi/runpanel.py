@@ -100,10 +100,11 @@ class ProgramRunner(QObject):
         if ex is not None and ex.state in ACTIVE_STATES:
             return Verdict(False, f"{self.document.name if self.document else 'the program'} "
                                   f"is {ex.state.value.lower()}: stop it first")
-        self._install(Executor(cell, result.program,
-                               on_change=self._from_thread(self._changed),
-                               on_step=self._from_thread(self._stepped),
-                               on_notice=self._from_thread(self._noticed)), doc, source)
+        ex = Executor(cell, result.program)
+        ex.on_change = self._from_thread(ex, self._changed)
+        ex.on_step = self._from_thread(ex, self._stepped)
+        ex.on_notice = self._from_thread(ex, self._noticed)
+        self._install(ex, doc, source)
         return guards.OK
 
     def _install(self, ex: Executor, doc: ProgramDocument, source: str) -> None:
@@ -127,11 +128,17 @@ class ProgramRunner(QObject):
     def program(self) -> Program | None:
         return self.executor.program if self.executor is not None else None
 
-    def _from_thread(self, fn: Callable[..., None]) -> Callable[..., None]:
+    def _from_thread(self, ex: Executor, fn: Callable[..., None]) -> Callable[..., None]:
+        """A callback for ``ex``'s thread: run ``fn`` in the GUI thread, unless ``ex`` has
+        been replaced meanwhile (a late status of an old run must not show)."""
         post = self.controller.post
 
+        def in_gui(args: tuple[Any, ...]) -> None:
+            if self.executor is ex:
+                fn(*args)
+
         def forward(*args: Any) -> None:
-            post(lambda: fn(*args))
+            post(lambda: in_gui(args))
         return forward
 
     def _changed(self, st: ExecutorStatus) -> None:

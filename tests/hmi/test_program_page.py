@@ -127,6 +127,25 @@ def test_broken_program_pane_jump_and_live_underline(hmi) -> None:
     hmi.wait(lambda: tab.current and not ed.underlines(), 5, "the underline to go")
     assert page.problems.topLevelItemCount() == 0
     assert tab.doc.modified and page.tabs.tabText(page.tabs.currentIndex()).endswith("*")
+    # syntax colours from the lexer: the keyword of line 1 is bold, its numbers coloured
+    formats = ed.document().findBlockByNumber(0).layout().formats()
+    kw = next(f for f in formats if f.start == 0)
+    assert kw.length == 5 and kw.format.fontWeight() > 400
+    assert any(f.start == 14 and f.format.foreground().color().name() == "#0b7a6a"
+               for f in formats)
+    # find (case-insensitive by default) and undo / redo from the toolbar
+    ed.go_to(1)
+    page.show_find()
+    page.find_bar.field.setText("wait")
+    assert ed.textCursor().selectedText() == "Wait" and ed.cursor_line() == 2
+    hmi.qtbot.mouseClick(page.find_bar.next, Qt.MouseButton.LeftButton)
+    assert ed.cursor_line() == 3
+    page.find_bar.close_bar()
+    before = tab.doc.text()
+    hmi.qtbot.mouseClick(page.file_buttons["undo"], Qt.MouseButton.LeftButton)
+    assert tab.doc.text() != before
+    hmi.qtbot.mouseClick(page.file_buttons["redo"], Qt.MouseButton.LeftButton)
+    assert tab.doc.text() == before
 
 
 def test_run_pause_resume_step_breakpoint_and_run_from_in_automatic(hmi) -> None:
@@ -264,6 +283,14 @@ def test_file_manager_names_unsaved_changes_disk_changes(hmi) -> None:
     page.current_tab().editor.go_to(1)
     hmi.ctx.hub.insert_program_text.emit("Wait 2;")
     assert doc.text().startswith("Wait 2;\n") and doc.modified
+    # opening another program keeps this one's edit in its tab (nothing asked, nothing lost)
+    dialogs.names.append("movej_tour")
+    page.open_dialog()
+    assert page.current_document.name == "movej_tour.txt" and docs[-1].name == "movej_tour.txt"
+    assert page.close_tab(page.tabs.currentIndex())      # unmodified: closes without asking
+    page.tabs.setCurrentWidget(page._tab_of("pick_and_place.txt"))
+    assert page.current_document is doc and doc.modified
+    assert not [a for a in dialogs.asked if not a.startswith("name:")]   # no prompt
     # closing the tab asks: cancel keeps it, save writes it (atomically: no temp file left)
     dialogs.unsaved.append("cancel")
     assert not page.close_tab(page.tabs.currentIndex())

@@ -433,6 +433,8 @@ class ProgramPage(Page):
         doc.qdoc.modificationChanged.connect(lambda _m, t=tab: self._retitle(t))
         doc.renamed.connect(lambda _n, t=tab: self._retitle(t))
         doc.lock_changed.connect(lambda reason, t=tab: self._locked(t, reason))
+        doc.qdoc.undoAvailable.connect(lambda _a: self._update_undo())
+        doc.qdoc.redoAvailable.connect(lambda _a: self._update_undo())
         tab.bar.reload.clicked.connect(lambda _=False, t=tab: self.reload_tab(t))
         tab.bar.keep.clicked.connect(lambda _=False, t=tab: self.keep_mine(t))
         tab.bar.reload.setText(self.tr("Reload"))
@@ -562,6 +564,8 @@ class ProgramPage(Page):
                              tab.doc.name)
         if not name:
             return False
+        if _normalized(self.ctx.store, name) == tab.doc.name:
+            return self._save_tab(tab)
         other = self._tab_of(_normalized(self.ctx.store, name))
         if other is not None and other is not tab:
             self.show_message(self.tr("{0} is open in another tab: close it first").format(
@@ -1076,11 +1080,7 @@ class ProgramPage(Page):
                      self.tr("Compile the program (F7)"))
         for key in ("save", "save_as", "rename", "close", "undo", "redo", "find"):
             self.file_buttons[key].setEnabled(tab is not None)
-        if tab is not None:
-            self.file_buttons["undo"].setEnabled(tab.doc.qdoc.isUndoAvailable()
-                                                 and not tab.doc.lock_reason)
-            self.file_buttons["redo"].setEnabled(tab.doc.qdoc.isRedoAvailable()
-                                                 and not tab.doc.lock_reason)
+        self._update_undo()
         st = runner.last
         if st is not None and runner.executor is not None and st.state in ACTIVE_STATES:
             prog_line = st.line
@@ -1093,6 +1093,13 @@ class ProgramPage(Page):
         else:
             self.panel.progress.setValue(0)
             self.panel.progress.setFormat("")
+
+    def _update_undo(self) -> None:
+        tab = self.current_tab()
+        doc = tab.doc if tab is not None else None
+        editable = doc is not None and not doc.lock_reason
+        self.file_buttons["undo"].setEnabled(editable and doc.qdoc.isUndoAvailable())
+        self.file_buttons["redo"].setEnabled(editable and doc.qdoc.isRedoAvailable())
 
     def _run_verdict(self, action: str, tab: _Tab | None, line: int) -> Verdict:
         if tab is None:

@@ -402,11 +402,16 @@ def parse_keys(raw: object, names: Sequence[str]) -> dict[int, str]:
         return {}
     if not isinstance(table, dict):
         return {}
+    # The emergency-stop keys stay the emergency stop's, whatever the setting says
+    # (imported here: the main window module imports the pages).
+    from er50hmi.hmi.mainwindow import ESTOP_KEYS
+
+    reserved = {int(getattr(k, "value", k)) for k in (*ESTOP_KEYS, Qt.Key.Key_Space)}
     out: dict[int, str] = {}
     for name, key in table.items():
         if name in names and isinstance(key, str) and key.strip():
             code = _key_code(key.strip())
-            if code and code not in out:
+            if code and code not in out and code not in reserved:
                 out[code] = name
     return out
 
@@ -478,6 +483,9 @@ class KeyJog(QObject):
                                               and focus.isEditable()):
             return False   # typing a value, not jogging
         if t == QEvent.Type.KeyPress:
+            mods = e.modifiers() & ~Qt.KeyboardModifier.KeypadModifier
+            if mods != Qt.KeyboardModifier.NoModifier:
+                return False   # Ctrl+W and the like belong to others
             if not e.isAutoRepeat() and name not in self.held:
                 token = _KeyToken(name)
                 self.held[name] = token

@@ -12,7 +12,7 @@ from PySide6.QtCore import QEvent, Qt
 from PySide6.QtGui import QKeyEvent
 from PySide6.QtWidgets import QApplication, QWidget
 
-from er50hmi.motion.commands import OperatingMode
+from er50hmi.motion.commands import OperatingMode, SpeedMode
 from er50hmi.motion.status import GroupState
 
 LEFT = Qt.MouseButton.LeftButton
@@ -95,6 +95,29 @@ def test_hold_release_one_step_and_focus_loss(hmi):
                          "J1 one degree further")
     hmi.settle(0.2)
     assert abs(hmi.status.joints_deg[0] - start - 1.0) < 0.01
+
+    # A 10 deg step released on its way pauses there; pressing again finishes it,
+    # exactly 10 deg from where it began (Middle speed: a shorter test).
+    hmi.qtbot.mouseClick(page.speed.buttons[SpeedMode.MIDDLE], LEFT)
+    hmi.wait_status(lambda s: s.speed_mode is SpeedMode.MIDDLE, 3, "Middle speed")
+    assert page.speed.buttons[SpeedMode.MIDDLE].isChecked()
+    hmi.qtbot.mouseClick(page.steps.buttons[10.0], LEFT)
+    start = hmi.status.joints_deg[0]
+    press_until(hmi, page, plus, lambda: hmi.status.cmd_joints_deg[0] > start + 2.0,
+                "the 10 deg step under way")
+    hmi.qtbot.mouseRelease(plus, LEFT)
+    hmi.wait(lambda: "paused" in page.why.text(), 3, "why: the step paused")
+    paused_at = hmi.wait_status(_stands_still_or_paused, 3,
+                                "the step paused on its way").cmd_joints_deg[0]
+    hmi.settle(0.2)
+    assert hmi.status.cmd_joints_deg[0] == paused_at < start + 10.0
+    assert plus.isEnabled() and "finish" in plus.toolTip()
+    assert not page.buttons[(2, 1)].isEnabled()   # nothing else starts meanwhile
+    press_until(hmi, page, plus, lambda: "step done" in page.why.text(), "the step to finish")
+    hmi.qtbot.mouseRelease(plus, LEFT)
+    hmi.wait_status(lambda s: abs(s.joints_deg[0] - start - 10.0) < 0.01, 3,
+                    "J1 ten degrees further")
+    hmi.qtbot.mouseClick(page.speed.buttons[SpeedMode.SLOW], LEFT)
 
     # Focus loss stops a held jog: another top-level window becomes active.
     hmi.qtbot.mouseClick(page.steps.continuous, LEFT)
@@ -211,6 +234,10 @@ def test_automatic_lock_limit_refusal_and_keyboard_jog(hmi):
     assert "J1+ = W" in page.keys_hint.text()
     page.buttons[(1, 1)].setFocus()
     hmi.wait(lambda: page.buttons[(1, 1)].isEnabled(), 3, "J1+ enabled")
+    hmi.qtbot.keyPress(page.buttons[(1, 1)], Qt.Key.Key_W, Qt.KeyboardModifier.ControlModifier)
+    hmi.settle(0.1)
+    assert not hmi.controller.holding and not page.keyjog.held   # Ctrl+W is not a jog
+    hmi.qtbot.keyRelease(page.buttons[(1, 1)], Qt.Key.Key_W, Qt.KeyboardModifier.ControlModifier)
     hmi.qtbot.keyPress(page.buttons[(1, 1)], Qt.Key.Key_W)
     hmi.wait_status(lambda s: s.cmd_joints_deg[0] > 0.2, 5, "J1 to move by the key")
     target = QApplication.focusWidget() or page
@@ -233,3 +260,14 @@ def test_automatic_lock_limit_refusal_and_keyboard_jog(hmi):
     hmi.wait_status(_stands_still, 3, "release_holds to stop the keyboard jog")
     assert not page.keyjog.held
     hmi.qtbot.keyRelease(page.buttons[(1, 1)], Qt.Key.Key_Q)
+
+
+def test_jog_keys_setting_never_takes_the_estop_keys(qapp):
+    from er50hmi.hmi.jogpanel import parse_keys
+
+    names = ("J1+", "J1-", "J2+", "J3+", "J4+")
+    raw = json.dumps({"J1+": "F12", "J1-": "Q", "J2+": "Space", "J3+": "", "J4+": "Pause",
+                      "bogus": "X"})
+    assert list(parse_keys(raw, names).values()) == ["J1-"]
+    assert parse_keys("not json", names) == {} and parse_keys("[1, 2]", names) == {}
+    assert parse_keys("", names) == {}

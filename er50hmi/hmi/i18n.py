@@ -3,8 +3,17 @@
 Owns loading the translations (``resources/translations/er50hmi_<lang>.qm``, built
 from the ``.ts`` files by ``python -m er50hmi.hmi.i18n build``), choosing the
 language (the setting, else the system locale), and translating texts that come
-from the motion core (guard reasons, refusals), which are plain English strings:
-those are looked up in the ``core`` context, and shown as they are when unknown.
+from the motion core (guard reasons, refusals, events, status warnings), which
+are plain English strings: those are looked up in the ``core`` context (formatted
+ones through templates), and shown as they are when unknown.
+
+Keeping the translations current: ``python -m er50hmi.hmi.i18n update`` runs
+pyside6-lupdate over every ``er50hmi/hmi/**/*.py`` into the ``.ts`` files (new
+strings unfinished, vanished ones dropped), regenerates the ``core`` context from
+the core's sources (keeping its translations), builds the ``.qm`` files and lists
+every message still to translate. Translate those in the ``.ts`` (Qt Linguist:
+``pyside6-linguist``), then ``build``. ``tests/hmi/test_i18n.py`` fails while any
+string lupdate finds has no finished translation.
 """
 
 from __future__ import annotations

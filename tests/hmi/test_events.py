@@ -75,6 +75,20 @@ def test_refusal_shows_filters_export_and_20000_events(hmi, tmp_path):
     t_add = time.monotonic() - t0
     bulk = [x for x in _texts(page)[:50] if x.startswith("bulk")]
     assert bulk[:2] == ["bulk event 19999", "bulk event 19998"]     # newest on top
+    # Reading further down: new events on top do not move the rows in view.
+    bar = page.table.verticalScrollBar()
+    bar.setValue(bar.maximum() // 2)
+    hmi.qtbot.wait(1)
+
+    def in_view():
+        return page.proxy.index(page.table.rowAt(2), 3).data()
+
+    reading = in_view()
+    page.add_events([Event(time.time(), Severity.WARNING, EventCode.MOTION, f"late {i}")
+                     for i in range(10)])
+    hmi.qtbot.wait(1)
+    assert in_view() == reading
+    bar.setValue(0)
     t0 = time.monotonic()
     hmi.qtbot.mouseClick(page.severity_boxes[Severity.INFO], Qt.MouseButton.LeftButton)
     hmi.qtbot.keyClicks(page.filter_edit, "bulk event 1999")

@@ -142,7 +142,9 @@ class EventModel(QAbstractTableModel):
         r.clock = f"{hms}.{int(r.wall_s * 1000) % 1000:03d}"
         r.sev = _SEVERITIES.index(r.event.severity)
         r.full = self.message_text(r.event.message)
-        r.text = r.full.splitlines()[0] if r.full else ""
+        lines = r.full.splitlines()
+        # A multi-line message (a traceback) shows its first line; the tooltip has it all.
+        r.text = (lines[0] + " …" if len(lines) > 1 else lines[0]) if lines else ""
         r.needle = (r.event.code + " " + r.full + " " + r.event.message).lower()
         return r
 
@@ -393,13 +395,29 @@ class EventsPage(Page):
     def flush(self) -> None:
         """Add the events that arrived since the last batch."""
         pending, self._pending = self._pending, []
-        self.model.add(pending)
+        self._add(pending)
+
+    def _add(self, items: list[tuple[float, Event]]) -> None:
+        """New rows go on top; an operator reading further down keeps the same rows in
+        view (the list does not jump by the rows added above)."""
+        if not items:
+            return
+        bar = self.table.verticalScrollBar()
+        reading = bar.value() > 0
+        before = self.proxy.rowCount()
+        self.model.add(items)
+        if reading:
+            added = max(0, self.proxy.rowCount() - before)
+            per_item = (self.table.verticalScrollMode()
+                        is QAbstractItemView.ScrollMode.ScrollPerItem)
+            step = 1 if per_item else self.table.verticalHeader().defaultSectionSize()
+            bar.setValue(bar.value() + added * step)
 
     def add_events(self, events: list[Event]) -> None:
         """Add events at once (as if they had arrived)."""
         now = time.time()
         self.flush()
-        self.model.add([(self._wall(ev, now), ev) for ev in events])
+        self._add([(self._wall(ev, now), ev) for ev in events])
 
     # ---- filters ----------------------------------------------------------------------------
     def apply_text_filter(self) -> None:

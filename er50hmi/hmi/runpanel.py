@@ -311,7 +311,7 @@ class RunPanel(QWidget):
         self.compile.setText(self.tr("Compile"))
         self.pause.setText(self.tr("Pause"))
         self.stop.setText(self.tr("Stop"))
-        self.reset.setText(self.tr("Reset"))
+        self.reset.setText(self.tr("Reset program"))
         self.override_label.setText(self.tr("Override"))
         self.box.setTitle(self.tr("Program status"))
         for lab, text in zip(self._labels, (

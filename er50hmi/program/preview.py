@@ -64,10 +64,12 @@ def program_path(program: Program, robot: Robot, start_joints: Joints | None = N
     budget = max(2, min(MAX_SEGMENT_POINTS, MAX_POINTS // (2 * len(motions))))
     parts: list[np.ndarray] = []
     q_prev = None if start_joints is None else tuple(float(v) for v in start_joints)
-    for i in motions:
-        parts.extend(_step_parts(program, i, robot, q_prev, tools, budget))
-        q_prev = _end_joints(program.steps[i])
-    return _join(parts)
+    tool_of = _movej_tools(program, robot, tools)
+    with _BatchedFK(robot) as fk:
+        for i in motions:
+            parts.extend(_step_parts(program, i, robot, q_prev, tool_of, budget, fk))
+            q_prev = _end_joints(program.steps[i])
+    return _join([p.points if isinstance(p, _Deferred) else p for p in parts])
 
 
 def step_path(program: Program, index: int, robot: Robot, start_joints: Joints | None = None,
@@ -84,7 +86,8 @@ def step_path(program: Program, index: int, robot: Robot, start_joints: Joints |
     step = program.steps[index]
     if isinstance(step, MoveL | MoveC):
         q_prev = None  # the statement itself, not the approach
-    return _join(_step_parts(program, index, robot, q_prev, tools, MAX_SEGMENT_POINTS))
+    tool_of = {index: _tool_near(program, index, robot, tools)} if isinstance(step, MoveJ) else {}
+    return _join(_step_parts(program, index, robot, q_prev, tool_of, MAX_SEGMENT_POINTS))
 
 
 # ---- internals ------------------------------------------------------------------------
@@ -96,19 +99,61 @@ def _end_joints(step: Step) -> tuple[float, ...]:
     return tuple(step.q_end_deg)
 
 
+class _Deferred:
+    """Joint samples whose FK is computed later, in one batch with the others."""
+
+    __slots__ = ("points", "q", "tool")
+
+    def __init__(self, q: np.ndarray, tool: np.ndarray) -> None:
+        self.q, self.tool = q, tool
+        self.points = np.zeros((0, 3))
+
+
+class _BatchedFK:
+    """Collects joint samples per tool; on exit one FK batch per tool fills them in."""
+
+    def __init__(self, robot: Robot) -> None:
+        self.robot = robot
+        self.pending: dict[int, tuple[np.ndarray, list[_Deferred]]] = {}
+
+    def __call__(self, q: np.ndarray, tool: np.ndarray) -> _Deferred:
+        d = _Deferred(q, tool)
+        self.pending.setdefault(id(tool), (tool, []))[1].append(d)
+        return d
+
+    def __enter__(self) -> _BatchedFK:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        for tool, items in self.pending.values():
+            pts = _fk(self.robot, np.concatenate([d.q for d in items]), tool)
+            at = 0
+            for d in items:
+                d.points = pts[at:at + len(d.q)]
+                at += len(d.q)
+
+
+def _now(robot: Robot) -> Any:
+    def fk(q: np.ndarray, tool: np.ndarray) -> np.ndarray:
+        return _fk(robot, q, tool)
+    return fk
+
+
 def _step_parts(program: Program, i: int, robot: Robot, q_prev: tuple[float, ...] | None,
-                tools: Mapping[str, Any] | None, budget: int) -> list[np.ndarray]:
+                tool_of: Mapping[int, np.ndarray], budget: int, fk: Any = None
+                ) -> list[Any]:
+    fk = fk or _now(robot)
     step = program.steps[i]
     if isinstance(step, MoveJ):
-        tool = _tool_near(program, i, robot, tools)
+        tool = tool_of[i]
         if q_prev is None:
-            return [_fk(robot, np.array([step.q_deg], dtype=float), tool)]
-        return [_joint_line(robot, q_prev, step.q_deg, tool, budget)]
+            return [fk(np.array([step.q_deg], dtype=float), tool)]
+        return [fk(_joint_samples(q_prev, step.q_deg, budget), tool)]
     assert isinstance(step, MoveL | MoveC)
-    parts: list[np.ndarray] = []
+    parts: list[Any] = []
     if q_prev is not None and _gap(q_prev, step.q_start_deg) > SAME_JOINTS_DEG:
-        parts.append(_joint_line(robot, q_prev, step.q_start_deg,
-                                 robot.pose_to_matrix(step.tool_pose), budget))
+        parts.append(fk(_joint_samples(q_prev, step.q_start_deg, budget),
+                        robot.pose_to_matrix(step.tool_pose)))
     if isinstance(step, MoveL):
         parts.append(_line(step.start, step.end, budget))
     else:
@@ -118,6 +163,38 @@ def _step_parts(program: Program, i: int, robot: Robot, q_prev: tuple[float, ...
 
 def _gap(a: Sequence[float], b: Sequence[float]) -> float:
     return max(abs(float(x) - float(y)) for x, y in zip(a, b, strict=True))
+
+
+def _movej_tools(program: Program, robot: Robot, tools: Mapping[str, Any] | None
+                 ) -> dict[int, np.ndarray]:
+    """The TCP of every MoveJ (see the module text), in two passes over the steps."""
+    steps = program.steps
+    cart = [i for i, s in enumerate(steps) if isinstance(s, MoveL | MoveC)]
+    matrices: dict[Any, np.ndarray] = {}
+
+    def matrix(step: MoveL | MoveC) -> np.ndarray:
+        key = tuple(step.tool_pose)
+        if key not in matrices:
+            matrices[key] = robot.pose_to_matrix(step.tool_pose)
+        return matrices[key]
+
+    default = _tool_near(program, -1, robot, tools) if not cart else None
+    out: dict[int, np.ndarray] = {}
+    prev: int | None = None
+    nxt = 0
+    for i, step in enumerate(steps):
+        if isinstance(step, MoveL | MoveC):
+            prev = i
+            continue
+        if not isinstance(step, MoveJ):
+            continue
+        if prev is not None:
+            out[i] = matrix(steps[prev])   # type: ignore[arg-type]
+            continue
+        while nxt < len(cart) and cart[nxt] < i:
+            nxt += 1
+        out[i] = matrix(steps[cart[nxt]]) if nxt < len(cart) else default  # type: ignore
+    return out
 
 
 def _tool_near(program: Program, i: int, robot: Robot, tools: Mapping[str, Any] | None
@@ -137,12 +214,12 @@ def _fk(robot: Robot, q: np.ndarray, tool: np.ndarray) -> np.ndarray:
     return np.asarray(robot.forward_batch(q, tool)[:, :3, 3], dtype=float)
 
 
-def _joint_line(robot: Robot, q0: Sequence[float], q1: Sequence[float], tool: np.ndarray,
-                budget: int) -> np.ndarray:
+def _joint_samples(q0: Sequence[float], q1: Sequence[float], budget: int) -> np.ndarray:
+    """Joint vectors along the synchronised joint line q0 -> q1 (ends included)."""
     a, b = np.asarray(q0, dtype=float), np.asarray(q1, dtype=float)
     n = int(min(budget, max(2, math.ceil(float(np.max(np.abs(b - a))) / JOINT_STEP_DEG) + 1)))
     u = np.linspace(0.0, 1.0, n)[:, None]
-    return _fk(robot, a + u * (b - a), tool)
+    return np.asarray(a + u * (b - a))
 
 
 def _line(start: Sequence[float], end: Sequence[float], budget: int) -> np.ndarray:
@@ -169,7 +246,7 @@ def _join(parts: list[np.ndarray]) -> np.ndarray:
     for p in parts:
         if not len(p):
             continue
-        if last is not None and np.allclose(p[0], last, atol=1e-6):
+        if last is not None and float(np.max(np.abs(p[0] - last))) <= 1e-6:
             p = p[1:]
         if len(p):
             out.append(p)

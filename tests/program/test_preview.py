@@ -74,3 +74,7 @@ def test_shipped_programs_preview_in_bounds(robot: Robot) -> None:
         # consecutive points are close: a connected polyline, no jumps across the cell
         assert np.max(np.linalg.norm(np.diff(path, axis=0), axis=1)) < 60.0, f.name
     assert len(step_path(prog, 10_000, robot)) == 0
+    # a long program stays within the point budget
+    big = "\n".join(f"MoveJ joints ({i % 40}, 0, 0, 0, 30, 0), 20;" for i in range(3000))
+    path = program_path(_compiled(robot, big), robot, start_joints=(0.0,) * 6)
+    assert len(path) <= MAX_POINTS and np.isfinite(path).all()

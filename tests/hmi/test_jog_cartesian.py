@@ -9,7 +9,7 @@ from PySide6.QtCore import Qt
 
 from er50hmi.motion.commands import CartesianAxis
 from er50hmi.motion.status import GroupState
-from tests.hmi.test_jog_joint import press_until, quiet
+from tests.hmi.test_jog_joint import move_to, press_until, quiet
 
 LEFT = Qt.MouseButton.LeftButton
 X, Z = CartesianAxis.X, CartesianAxis.Z
@@ -56,7 +56,7 @@ def test_warning_way_out_x_in_base_step_and_tool_frame(hmi):
     assert hmi.window.current_page.key == "jog-joint"
     page = hmi.page("jog-cartesian")
 
-    hmi.move_joints((0, 0, 0, 0, 30, 0))
+    move_to(hmi, (0, 0, 0, 0, 30, 0))
     hmi.wait(plus_x.isEnabled, 3, "X+ enabled off the singularity")
     assert "singular" not in page.warning.text()
 
@@ -98,3 +98,13 @@ def test_warning_way_out_x_in_base_step_and_tool_frame(hmi):
     d = np.array(_settled(hmi)[:3]) - start
     assert float(np.dot(d, z_tool)) > 4.0
     assert np.linalg.norm(d - np.dot(d, z_tool) * z_tool) < 0.01
+
+
+def test_warning_near_a_joint_limit_offers_joint_jog(hmi):
+    quiet(hmi)
+    page = hmi.page("jog-cartesian")
+    hmi.power_on()
+    move_to(hmi, (0, 0, 0, 0, hmi.status.joint_max_deg[4] - 1.0, 0))
+    hmi.wait(lambda: "range limit" in page.warning.text(), 3, "the joint-limit warning")
+    assert page.warning.isVisible() and "J5" in page.warning.text()
+    assert page.to_joint.isVisible()

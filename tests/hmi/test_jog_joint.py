@@ -32,6 +32,32 @@ def quiet(hmi):
     hmi.settle(0.1)
 
 
+def move_to(hmi, joints, speed_percent=50.0):
+    """As ``hmi.move_joints``, pressing again (Resume) when the lease lapsed on its way:
+    a starved GUI thread pauses a MANUAL motion on its path, as it must."""
+    from er50hmi.motion import commands as c
+
+    ctl = hmi.controller
+    ctl.press_hold(hmi)
+    try:
+        ctl.send(c.MoveJ(joints_deg=tuple(joints), speed_percent=speed_percent))
+        end = time.monotonic() + 30.0
+        while time.monotonic() < end:
+            s = hmi.status
+            if not s.moving and not s.queued and not s.paused and max(
+                    abs(a - b) for a, b in zip(s.joints_deg, joints, strict=True)) < 0.01:
+                return
+            if s.paused and all(v == 0.0 for v in s.cmd_joint_vel_deg_s):
+                ctl.release_hold(hmi)
+                ctl.press_hold(hmi)
+                ctl.send(c.Resume())
+                hmi.wait_status(lambda s: not s.paused, 3, "the resume")
+            hmi.qtbot.wait(10)
+        raise AssertionError(f"the MoveJ to {joints} did not arrive: {hmi.status}")
+    finally:
+        ctl.release_hold(hmi)
+
+
 def press_until(hmi, page, button, done, what, attempts=6):
     """Press ``button`` and keep it pressed until ``done()``. On a loaded machine the GUI
     thread can miss the 0.1 s lease by itself (the jog then stops, as it must, and the
@@ -194,6 +220,18 @@ def test_gui_stall_stops_the_jog_within_the_lease(hmi):
     hmi.wait(lambda: "lease lapsed" in page.why.text(), 3, "why: the lease lapsed")
     hmi.qtbot.mouseRelease(plus, LEFT)
 
+    # The emergency stop during a jog: the line names it, the page locks until Reset.
+    press_until(hmi, page, plus, lambda: hmi.status.cmd_joint_vel_deg_s[0] > 1.0,
+                "the jog to run")
+    hmi.qtbot.mousePress(hmi.window.safety.estop, LEFT)
+    hmi.qtbot.mouseRelease(hmi.window.safety.estop, LEFT)
+    hmi.wait_status(lambda s: s.estop_latched, 3, "e-stop latched")
+    hmi.wait(lambda: "emergency stop" in page.why.text(), 3, "why: emergency stop")
+    hmi.qtbot.mouseRelease(plus, LEFT)
+    hmi.wait(lambda: page.lock.isVisible(), 3, "the lock line")
+    assert not page.buttons[(1, -1)].isEnabled()
+    assert "reset" in page.buttons[(1, -1)].toolTip().lower()
+
 
 def test_automatic_lock_limit_refusal_and_keyboard_jog(hmi):
     quiet(hmi)
@@ -210,7 +248,7 @@ def test_automatic_lock_limit_refusal_and_keyboard_jog(hmi):
 
     # J5 at its upper limit: J5+ refused with the reason, J5- allowed, the bar red.
     hi = hmi.status.joint_max_deg[4]
-    hmi.move_joints((0, 0, 0, 0, hi - 0.02, 0))
+    move_to(hmi, (0, 0, 0, 0, hi - 0.02, 0))
     page.refresh(hmi.status)
     hmi.wait(lambda: page.buttons[(5, -1)].isEnabled(), 3, "J5- enabled")
     plus5 = page.buttons[(5, 1)]

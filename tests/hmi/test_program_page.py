@@ -11,7 +11,9 @@ import time
 from pathlib import Path
 from typing import Any
 
-from PySide6.QtCore import Qt
+from PySide6.QtCore import QEvent, Qt
+from PySide6.QtGui import QHelpEvent, QTextCursor
+from PySide6.QtWidgets import QApplication, QToolTip
 
 from er50hmi.hmi.document import ProgramDocument
 from er50hmi.motion import commands as c
@@ -103,6 +105,13 @@ def test_broken_program_pane_jump_and_live_underline(hmi) -> None:
     pos = ed.document().findBlockByNumber(1).position() + 7
     found = ed.diagnostics_at(pos)
     assert found and "P9" in found[0].message
+    # hovering there shows the message as tooltip
+    c0 = QTextCursor(ed.document())
+    c0.setPosition(pos + 1)
+    at = ed.viewport().mapTo(ed, ed.cursorRect(c0).center())
+    QApplication.sendEvent(ed, QHelpEvent(QEvent.Type.ToolTip, at, ed.mapToGlobal(at)))
+    assert "P9" in QToolTip.text() and QToolTip.text().startswith("error: ")
+    QToolTip.hideText()
     # Compile: the pane lists it with severity and line:col; clicking jumps there
     _click(hmi, page.panel.compile)
     hmi.wait(lambda: "Compile failed" in page.last_message, 5, "the compile's summary")

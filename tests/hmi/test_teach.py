@@ -186,3 +186,27 @@ def test_move_to_point_is_hold_to_run_in_manual(hmi):
         hmi.wait(arrived, 60, "the robot at AbovePick")
     finally:
         hmi.qtbot.mouseRelease(move, Qt.MouseButton.LeftButton)
+
+    # Paused on the way to one point, a press for another point goes there (the paused
+    # motion is abandoned, never resumed towards the old target).
+    page.select_points(["AbovePlace"])
+    hmi.wait(move.isEnabled, 5, "Move to point enabled")
+    hmi.qtbot.mousePress(move, Qt.MouseButton.LeftButton)
+    hmi.wait_status(lambda s: s.moving and s.joints_deg[0] > -30.0, 5, "towards AbovePlace")
+    hmi.qtbot.mouseRelease(move, Qt.MouseButton.LeftButton)
+    hmi.wait_status(lambda s: s.paused or not s.moving, 3, "paused")
+    pick = teach.get_point(doc.text(), "Pick").joints
+    page.select_points(["Pick"])
+    hmi.qtbot.mousePress(move, Qt.MouseButton.LeftButton)
+    try:
+        def at_pick():
+            s = hmi.status
+            if s.paused and s.active_command == "MoveJ" and page._move_target == tuple(pick):
+                hmi.qtbot.mouseRelease(move, Qt.MouseButton.LeftButton)
+                hmi.qtbot.mousePress(move, Qt.MouseButton.LeftButton)
+                hmi.settle(0.1)
+            return not s.moving and max(
+                abs(a - b) for a, b in zip(s.joints_deg, pick, strict=True)) < 0.01
+        hmi.wait(at_pick, 60, "the robot at Pick")
+    finally:
+        hmi.qtbot.mouseRelease(move, Qt.MouseButton.LeftButton)

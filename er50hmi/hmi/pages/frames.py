@@ -175,7 +175,7 @@ class FramesPage(Page):
         table.verticalHeader().setVisible(False)
         hh = table.horizontalHeader()
         hh.setSectionResizeMode(QHeaderView.ResizeMode.ResizeToContents)
-        hh.setSectionResizeMode(1, QHeaderView.ResizeMode.Stretch)
+        hh.setStretchLastSection(True)
         vl.addWidget(table, 1)
         form = PoseForm()
         delete = QPushButton()

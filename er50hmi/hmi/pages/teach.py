@@ -105,6 +105,13 @@ class TeachPage(Page):
         self.save = QPushButton()
         self.save.clicked.connect(self.save_program)
         top.addWidget(self.program_label, 1)
+        self.columns_label = QLabel()
+        self.columns = QComboBox()
+        self.columns.addItems(["", "", ""])
+        self.columns.currentIndexChanged.connect(self._show_columns)
+        top.addWidget(self.columns_label)
+        top.addWidget(self.columns)
+        top.addSpacing(12)
         for b in (self.undo, self.redo, self.save):
             top.addWidget(b)
         bl.addLayout(top)
@@ -120,10 +127,12 @@ class TeachPage(Page):
         hh = self.table.horizontalHeader()
         hh.setSectionResizeMode(QHeaderView.ResizeMode.Interactive)
         hh.setStretchLastSection(True)
-        self.table.setColumnWidth(pt.NAME_COL, 96)
+        fm = self.table.fontMetrics()
+        number_w = fm.horizontalAdvance("-12345.678") + 18
+        self.table.setColumnWidth(pt.NAME_COL, fm.horizontalAdvance("AbovePlace") + 18)
         for col in (*pt.POSE_COLS, *pt.JOINT_COLS):
-            self.table.setColumnWidth(col, 78)
-        self.table.setColumnWidth(pt.TOOL_COL, 80)
+            self.table.setColumnWidth(col, number_w)
+        self.table.setColumnWidth(pt.TOOL_COL, fm.horizontalAdvance("gripper") + 24)
         self.table.itemChanged.connect(self._item_changed)
         self.table.itemSelectionChanged.connect(self._selection_changed)
         bl.addWidget(self.table, 1)
@@ -200,6 +209,7 @@ class TeachPage(Page):
         ctx.hub.frames_changed.connect(self._frames_changed)
         self._motion_changed()
         self.retranslate()
+        self._show_columns(self.columns.currentIndex())
         self.set_document(None)
 
     # ---- strings ----------------------------------------------------------------------
@@ -219,6 +229,10 @@ class TeachPage(Page):
                  "J1 (°)", "J2 (°)", "J3 (°)", "J4 (°)", "J5 (°)", "J6 (°)",
                  self.tr("Tool"), self.tr("Configuration")]
         self.table.setHorizontalHeaderLabels(heads)
+        self.columns_label.setText(self.tr("Show"))
+        for i, text in enumerate((self.tr("Pose"), self.tr("Joints"),
+                                  self.tr("Pose and joints"))):
+            self.columns.setItemText(i, text)
         self.record.setText(self.tr("Record"))
         self.insert_before.setText(self.tr("Insert before"))
         self.insert_after.setText(self.tr("Insert after"))
@@ -336,7 +350,7 @@ class TeachPage(Page):
                     if item is None:
                         item = QTableWidgetItem()
                         t.setItem(r, col, item)
-                    if col != pt.NAME_COL:
+                    if col not in (pt.NAME_COL, pt.TOOL_COL, pt.CONFIG_COL):
                         item.setTextAlignment(Qt.AlignmentFlag.AlignRight
                                               | Qt.AlignmentFlag.AlignVCenter)
                     flags = Qt.ItemFlag.ItemIsSelectable | Qt.ItemFlag.ItemIsEnabled
@@ -363,6 +377,13 @@ class TeachPage(Page):
                 self._config_cache.clear()
             self._config_cache[q] = text
         return text
+
+    def _show_columns(self, which: int) -> None:
+        """Pose (0), joints (1) or both (2): both do not fit beside the 3D view."""
+        for col in pt.POSE_COLS:
+            self.table.setColumnHidden(col, which == 1)
+        for col in pt.JOINT_COLS:
+            self.table.setColumnHidden(col, which == 0)
 
     # ---- selection -------------------------------------------------------------------
     def selected_rows(self) -> list[int]:
@@ -591,10 +612,12 @@ class TeachPage(Page):
         kind = self.motion.currentText() or "MoveJ"
         self.line_speed.blockSignals(True)
         if kind == "MoveJ":
+            self.line_speed.setDecimals(0)
             self.line_speed.setRange(1.0, 100.0)
             self.line_speed.setSuffix(" %")
             self.line_speed_label.setText(self.tr("Speed"))
         else:
+            self.line_speed.setDecimals(1)
             self.line_speed.setRange(0.1, self._max_tcp)
             self.line_speed.setSuffix(" mm/s")
             self.line_speed_label.setText(self.tr("Speed"))

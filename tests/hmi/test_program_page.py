@@ -213,6 +213,16 @@ def test_run_pause_resume_step_breakpoint_and_run_from_in_automatic(hmi) -> None
     # the override slider sends SetOverride, shown by the header
     panel.override.setValue(40)
     hmi.wait_status(lambda s: abs(s.override_percent - 40) < 1e-6, 5, "override 40 %")
+    # the E-stop during a run: the program ends in Error at its line, Run refused until Reset
+    _click(hmi, panel.run)
+    hmi.wait_status(lambda s: s.moving, 10, "the run to move")
+    hmi.qtbot.mousePress(hmi.window.safety.estop, Qt.MouseButton.LeftButton)
+    hmi.qtbot.mouseRelease(hmi.window.safety.estop, Qt.MouseButton.LeftButton)
+    hmi.wait(lambda: _state(page) is RunState.ERROR, 10, "the program in Error")
+    assert "Error" in panel.state.text() and ed.running_line == page.runner.last.line > 0
+    hmi.wait(lambda: not panel.run.isEnabled() and "reset" in panel.run.toolTip(), 3,
+             "Run refused until Reset")
+    assert not tab.doc.lock_reason                       # editable again
 
 
 def _hold_until(hmi: Any, page: Any, button: Any, predicate: Any, timeout_s: float,

@@ -43,7 +43,7 @@ from er50hmi.hmi.widgets import HoldButton, Lamp
 from er50hmi.motion import commands as c
 from er50hmi.motion import guards
 from er50hmi.motion.guards import Verdict
-from er50hmi.motion.status import Status
+from er50hmi.motion.status import GroupState, Status
 from er50hmi.program.executor import Executor, ExecutorStatus, RunState
 from er50hmi.program.model import CompileResult, Program
 
@@ -347,8 +347,13 @@ class RunPanel(QWidget):
 
     # ---- status ----------------------------------------------------------------------
     def show_robot(self, s: Status) -> None:
-        self.group.setText(s.group_state.name.title() + (self.tr(" (paused)") if s.paused
-                                                         else ""))
+        names = {GroupState.DISABLED: self.tr("Disabled"), GroupState.STANDBY: self.tr("Standby"),
+                 GroupState.MOVING: self.tr("Moving"), GroupState.HOMING: self.tr("Homing"),
+                 GroupState.STOPPING: self.tr("Stopping"),
+                 GroupState.ERROR_STOP: self.tr("Error stop")}
+        self.group.setText(names.get(s.group_state, s.group_state.value)
+                           + (self.tr(" (paused)") if s.paused else ""))
+        self.group.setToolTip(s.group_state.value)   # the PLCopen name
         self.mode.setText(self.tr("MANUAL") if s.mode is c.OperatingMode.MANUAL
                           else self.tr("AUTOMATIC"))
         self.tool.setText(self.tr("tool {0} · frame {1}").format(s.tool, s.frame))

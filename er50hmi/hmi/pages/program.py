@@ -665,9 +665,11 @@ class ProgramPage(Page):
             self.show_message(self.tr("{0} is running: stop it before deleting it").format(
                 name))
             return False
-        if not self.confirm(self.tr("Delete program"),
-                            self.tr("Delete {0} from the programs folder? This cannot be "
-                                    "undone.").format(name)):
+        text = self.tr("Delete {0} from the programs folder? This cannot be undone.").format(
+            name)
+        if open_tab is not None and open_tab.doc.modified:
+            text += " " + self.tr("Its unsaved changes in the editor are lost too.")
+        if not self.confirm(self.tr("Delete program"), text):
             return False
         try:
             self.ctx.store.delete(name)

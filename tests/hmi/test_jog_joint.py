@@ -42,16 +42,18 @@ def move_to(hmi, joints, speed_percent=50.0):
     try:
         ctl.send(c.MoveJ(joints_deg=tuple(joints), speed_percent=speed_percent))
         end = time.monotonic() + 30.0
+        resumed = 0.0
         while time.monotonic() < end:
             s = hmi.status
             if not s.moving and not s.queued and not s.paused and max(
                     abs(a - b) for a, b in zip(s.joints_deg, joints, strict=True)) < 0.01:
                 return
-            if s.paused and all(v == 0.0 for v in s.cmd_joint_vel_deg_s):
+            if (s.paused and all(v == 0.0 for v in s.cmd_joint_vel_deg_s)
+                    and time.monotonic() - resumed > 0.3):
                 ctl.release_hold(hmi)
                 ctl.press_hold(hmi)
                 ctl.send(c.Resume())
-                hmi.wait_status(lambda s: not s.paused, 3, "the resume")
+                resumed = time.monotonic()
             hmi.qtbot.wait(10)
         raise AssertionError(f"the MoveJ to {joints} did not arrive: {hmi.status}")
     finally:

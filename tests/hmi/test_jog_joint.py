@@ -12,6 +12,7 @@ from PySide6.QtCore import QEvent, Qt
 from PySide6.QtGui import QKeyEvent
 from PySide6.QtWidgets import QApplication, QWidget
 
+from er50hmi.motion import guards
 from er50hmi.motion.commands import OperatingMode, SpeedMode
 from er50hmi.motion.status import GroupState
 
@@ -248,19 +249,29 @@ def test_automatic_lock_limit_refusal_and_keyboard_jog(hmi):
     hmi.set_mode(OperatingMode.MANUAL)
     hmi.wait(lambda: not page.lock.isVisible(), 3, "the lock to lift")
 
-    # J5 at its upper limit: J5+ refused with the reason, J5- allowed, the bar red.
+    # J5 jogged into its upper limit: the jog stops there and the line says so; then
+    # J5+ is refused with the reason, J5- allowed, the bar red.
     hi = hmi.status.joint_max_deg[4]
-    move_to(hmi, (0, 0, 0, 0, hi - 0.02, 0))
-    page.refresh(hmi.status)
-    hmi.wait(lambda: page.buttons[(5, -1)].isEnabled(), 3, "J5- enabled")
+    move_to(hmi, (0, 0, 0, 0, hi - 0.5, 0))
     plus5 = page.buttons[(5, 1)]
+    press_until(hmi, page, plus5, lambda: "range limit" in page.why.text(),
+                "the jog to stop at the limit")
+    hmi.qtbot.mouseRelease(plus5, LEFT)
+    st = hmi.wait_status(_stands_still, 3, "standstill at the limit")
+    assert "J5" in page.why.text()
+    # The core's jog brakes early enough to stop short of the limit (within 0.5 deg);
+    # a joint within AT_LIMIT_DEG of it counts as standing at it.
+    assert hi - 0.5 < st.cmd_joints_deg[4] <= hi
+    move_to(hmi, (0, 0, 0, 0, hi - guards.AT_LIMIT_DEG / 2, 0))
+    st = hmi.status
+    hmi.wait(lambda: page.buttons[(5, -1)].isEnabled(), 3, "J5- enabled")
     assert not plus5.isEnabled()
     assert "range limit" in plus5.toolTip()
     assert page.bars[5].near_limit
-    hmi.qtbot.mousePress(plus5, LEFT)
+    q5 = st.cmd_joints_deg[4]
+    hmi.qtbot.mousePress(plus5, LEFT)      # a disabled button does nothing
     hmi.settle(0.3)
-    assert hmi.status.cmd_joints_deg[4] == hi - 0.02 or abs(
-        hmi.status.cmd_joints_deg[4] - (hi - 0.02)) < 1e-6
+    assert hmi.status.cmd_joints_deg[4] == q5 and not hmi.controller.holding
     hmi.qtbot.mouseRelease(plus5, LEFT)
     # A 10 deg step away is fine; one toward is refused before it is sent.
     hmi.qtbot.mouseClick(page.steps.buttons[10.0], LEFT)

@@ -1,6 +1,6 @@
 """The Jog (joint) page on the real motion process: hold-to-run jog, steps, every way a
-press ends (release, focus loss, a stalled GUI thread, a key release), the AUTOMATIC
-lock and a joint standing at its range limit."""
+press ends (release, focus loss, a stalled GUI thread, a cancelled touch, a key
+release, the e-stop), the AUTOMATIC lock and a joint at its range limit."""
 
 from __future__ import annotations
 
@@ -9,7 +9,8 @@ import time
 
 import numpy as np
 from PySide6.QtCore import QEvent, Qt
-from PySide6.QtGui import QKeyEvent
+from PySide6.QtGui import QKeyEvent, QTouchEvent
+from PySide6.QtTest import QTest
 from PySide6.QtWidgets import QApplication, QWidget
 
 from er50hmi.motion import guards
@@ -277,6 +278,19 @@ def test_automatic_lock_limit_refusal_and_keyboard_jog(hmi):
     hmi.qtbot.mouseClick(page.steps.buttons[10.0], LEFT)
     assert not plus5.isEnabled()
     hmi.qtbot.mouseClick(page.steps.continuous, LEFT)
+
+    # A touch press jogs; a cancelled touch (the system took the touch away) stops it.
+    plus1 = page.buttons[(1, 1)]
+    hmi.wait(plus1.isEnabled, 3, "J1+ enabled")
+    touch = QTest.createTouchDevice()
+    seq = QTest.touchEvent(plus1, touch)
+    seq.press(0, plus1.rect().center(), plus1)
+    seq.commit()
+    hmi.wait_status(lambda s: s.cmd_joint_vel_deg_s[0] > 1.0, 5, "J1 jogging by touch")
+    QApplication.sendEvent(plus1, QTouchEvent(QEvent.Type.TouchCancel, touch))
+    hmi.wait_status(_stands_still, 3, "the cancelled touch to stop J1")
+    assert not plus1.holding and not hmi.controller.holding
+    assert _stopped_text(page.why.text(), "touch was cancelled")
 
     # Keyboard jog from the settings: press starts, auto-repeat is the same press,
     # release ends; release_holds() ends a keyboard jog too.

@@ -125,9 +125,8 @@ def body_parts(robot: Any) -> list[Part]:
     o = [home[k][:3, 3] for k in range(len(home))]
     z = [home[k][:3, 2] for k in range(len(home))]
     x = [home[k][:3, 0] for k in range(len(home))]
-    d1, a2, a3, d4, d6 = g.d1, g.a2, g.a3, g.d4, g.d6
+    d1, a2, d4, d6 = g.d1, g.a2, g.d4, g.d6
     s = max(0.3, (abs(a2) + abs(d4)) / _REFERENCE_REACH_MM)
-    up0 = np.array([0.0, 0.0, 1.0])
     world: list[tuple[str, int, tuple[np.ndarray, np.ndarray], Color]] = []
 
     def add(name: str, link: int, mesh: tuple[np.ndarray, np.ndarray], color: Color) -> None:
@@ -152,12 +151,12 @@ def body_parts(robot: Any) -> list[Part]:
     off_n = float(np.linalg.norm(off))
     up3 = off / off_n if off_n > 1e-6 else x[3]
     mid = o[3] - off / 2.0
-    add("elbow", 3, box(mid - 0.26 * d4 * z[3], mid + 0.24 * d4 * z[3], 310 * s,
-                        off_n + 250 * s, up3), ORANGE)
+    add("elbow", 3, box(mid - 0.22 * d4 * z[3], mid + 0.17 * d4 * z[3], 290 * s,
+                        off_n + 210 * s, up3), ORANGE)
     # Forearm (J4): the tube, then the yoke either side of the J5 axis.
     wc = o[4]
     tube_end = wc - 0.26 * d4 * z[3]
-    add("forearm", 4, cylinder(o[3] + 0.24 * d4 * z[3], tube_end, 118 * s), ORANGE)
+    add("forearm", 4, cylinder(o[3] + 0.17 * d4 * z[3], tube_end, 112 * s), ORANGE)
     for side in (-1.0, 1.0):
         centre = wc + side * 112 * s * z[4]
         add("yoke", 4, box(centre - 0.27 * d4 * z[3], centre + 70 * s * z[3],

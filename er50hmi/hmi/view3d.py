@@ -15,9 +15,9 @@ the TCP trace is a bounded, preallocated ring of actual TCP positions (a point
 every :data:`TRACE_STEP_MM` of travel); the program path preview comes from
 ``Hub.preview_path``. Mouse: drag orbits, right/middle or Ctrl+drag pans, the
 wheel zooms, double-click fits. A window container is a native window that
-``QWidget.grab()`` cannot see, hence :meth:`RobotView.framebuffer_image` (the
-window renders into an FBO that is blitted, so the last frame can be read back
-at any time).
+``QWidget.grab()`` cannot see, hence :meth:`RobotView.framebuffer_image`, which
+renders one frame into an offscreen framebuffer (the window itself has no
+extra FBO to read back: that blit cost a quarter of each frame).
 """
 
 from __future__ import annotations
@@ -29,18 +29,29 @@ from typing import Any
 
 import numpy as np
 import pyqtgraph.opengl as gl
+from OpenGL import GL
 from pyqtgraph.opengl import shaders
 from pyqtgraph.opengl.GLViewWidget import GLViewMixin
-from PySide6.QtCore import QElapsedTimer, QPointF, QRect, Qt, QTimer
+from PySide6.QtCore import (
+    QCoreApplication,
+    QElapsedTimer,
+    QEvent,
+    QPointF,
+    QRect,
+    QSize,
+    Qt,
+    QTimer,
+)
 from PySide6.QtGui import (
     QFont,
     QImage,
     QMouseEvent,
+    QPainter,
     QSurfaceFormat,
     QVector3D,
     QWheelEvent,
 )
-from PySide6.QtOpenGL import QOpenGLWindow
+from PySide6.QtOpenGL import QOpenGLFramebufferObject, QOpenGLPaintDevice, QOpenGLWindow
 from PySide6.QtWidgets import QHBoxLayout, QPushButton, QVBoxLayout, QWidget
 
 from er50hmi.hmi import robotmesh
@@ -54,6 +65,11 @@ TRACE_POINTS = 5_000
 TRACE_STEP_MM = 2.0
 BACKGROUND = (40, 46, 56)
 FRAME_HISTORY = 300
+# Frame triads and their labels draw over the body: a frame inside the arm still shows.
+_ON_TOP = {GL.GL_DEPTH_TEST: False, GL.GL_BLEND: False, GL.GL_CULL_FACE: False}
+# Camera (azimuth, elevation) deg of the view buttons; the robot faces base +x.
+PRESETS: dict[str, tuple[float, float]] = {
+    "iso": (-50.0, 22.0), "front": (0.0, 8.0), "side": (-90.0, 8.0), "top": (-90.0, 90.0)}
 
 # Lambert shading with the light at the camera (and both faces lit: the meshes'
 # windings are not all the same), a little ambient so nothing turns black.
@@ -91,7 +107,9 @@ class GLWindow(GLViewMixin, QOpenGLWindow):  # type: ignore[misc]
     """The pyqtgraph scene in a native GL window, repainted at most MAX_FPS a second."""
 
     def __init__(self) -> None:
-        super().__init__(QOpenGLWindow.UpdateBehavior.PartialUpdateBlit)
+        # No extra FBO to blit each frame (measured ~25% of the frame's CPU on
+        # llvmpipe); the screenshot renders its own frame instead (grab_frame).
+        super().__init__(QOpenGLWindow.UpdateBehavior.NoPartialUpdate)
         fmt = QSurfaceFormat()
         fmt.setDepthBufferSize(24)
         fmt.setSamples(0)          # no multisampling: llvmpipe pays for every sample
@@ -104,10 +122,13 @@ class GLWindow(GLViewMixin, QOpenGLWindow):  # type: ignore[misc]
         self._pending.setTimerType(Qt.TimerType.PreciseTimer)
         self._pending.timeout.connect(self._flush)
         self.on_double_click: Any = None
+        self.on_resize: Any = None
+        self.on_camera_moved: Any = None
         self._mouse: QPointF | None = None
+        self._text_device: QOpenGLPaintDevice | None = None
 
     # ---- repaint throttle ------------------------------------------------------------
-    def update(self, *args: Any) -> None:  # noqa: ARG002 - every form coalesces
+    def update(self, *args: Any) -> None:
         """Request a repaint: one per frame interval, however many changes came in."""
         pending = getattr(self, "_pending", None)
         if pending is None:       # called from GLViewMixin.__init__, before ours
@@ -120,13 +141,61 @@ class GLWindow(GLViewMixin, QOpenGLWindow):  # type: ignore[misc]
         pending.start(wait)
 
     def _flush(self) -> None:
+        # Mark dirty, then paint now: the platform's own update request took
+        # 130-300 ms to arrive under xcb/Xvfb on a loaded machine (measured), which
+        # held the view to ~7 frames a second. The late request then finds nothing
+        # dirty and paints nothing.
         QOpenGLWindow.update(self)
+        if self.isExposed():
+            QCoreApplication.sendEvent(self, QEvent(QEvent.Type.UpdateRequest))
 
     def paintGL(self) -> None:
         self._since.start()
         self.frame_times.append(time.monotonic())
         self.paint_count += 1
         super().paintGL()
+
+    def resizeGL(self, w: int, h: int) -> None:
+        # Fitting needs the aspect: the view re-fits on a resize until the user
+        # moves the camera.
+        if w > 0 and h > 0 and self.on_resize is not None:
+            self.on_resize()
+
+    def _moved(self) -> None:
+        if self.on_camera_moved is not None:
+            self.on_camera_moved()
+
+    def text_device(self) -> QOpenGLPaintDevice:
+        """A QPainter target on whatever framebuffer is bound (the window's, or the
+        screenshot's FBO), unlike the window itself, which rebinds its own."""
+        w, h = self.deviceWidth(), self.deviceHeight()
+        dev = self._text_device
+        if dev is None or dev.size() != QSize(w, h):
+            dev = QOpenGLPaintDevice(w, h)
+            dev.setDevicePixelRatio(self.devicePixelRatio())
+            self._text_device = dev
+        return dev
+
+    def grab_frame(self) -> QImage:
+        """Render the scene now into an offscreen framebuffer and return it (the
+        window's back buffer is undefined after a swap)."""
+        if not self.isExposed() or self.width() <= 0 or self.height() <= 0:
+            return QImage()
+        self.makeCurrent()
+        try:
+            fbo = QOpenGLFramebufferObject(
+                QSize(self.deviceWidth(), self.deviceHeight()),
+                QOpenGLFramebufferObject.Attachment.CombinedDepthStencil)
+            fbo.bind()
+            GL.glViewport(0, 0, self.deviceWidth(), self.deviceHeight())
+            region = (0, 0, self.width(), self.height())
+            self.paint(region=region, viewport=region)
+            img = fbo.toImage()
+            fbo.release()
+        finally:
+            self.doneCurrent()
+        img.setDevicePixelRatio(self.devicePixelRatio())
+        return img
 
     def rect(self) -> QRect:
         """For pyqtgraph's text items, which ask their view for its rect."""
@@ -152,8 +221,10 @@ class GLWindow(GLViewMixin, QOpenGLWindow):  # type: ignore[misc]
         if buttons & (Qt.MouseButton.RightButton | Qt.MouseButton.MiddleButton) or (
                 buttons & Qt.MouseButton.LeftButton and ctrl):
             self.pan(dx, dy, 0, relative="view")
+            self._moved()
         elif buttons & Qt.MouseButton.LeftButton:
             self.orbit(-dx * 0.5, dy * 0.5)
+            self._moved()
         ev.accept()
 
     def mouseReleaseEvent(self, ev: QMouseEvent) -> None:
@@ -169,12 +240,27 @@ class GLWindow(GLViewMixin, QOpenGLWindow):  # type: ignore[misc]
         delta = ev.angleDelta().y() or ev.angleDelta().x()
         self.opts["distance"] = float(np.clip(self.opts["distance"] * 0.999 ** delta,
                                               50.0, 100_000.0))
+        self._moved()
         self.update()
         ev.accept()
 
 
 class _Label(gl.GLTextItem):  # type: ignore[misc]
-    """A frame's name beside its triad."""
+    """A frame's name beside its triad, painted on the bound framebuffer (so it
+    shows in the screenshot's offscreen frame too)."""
+
+    def paint(self) -> None:
+        if not self.text:
+            return
+        self.setupGLState()
+        view = self.view()
+        at = self.align_text(self.compute_projection().map(QVector3D(*self.pos)).toPointF())
+        painter = QPainter(view.text_device())
+        painter.setPen(self.color)
+        painter.setFont(self.font)
+        painter.setRenderHint(QPainter.RenderHint.TextAntialiasing)
+        painter.drawText(at, self.text)
+        painter.end()
 
 
 class RobotView(QWidget):
@@ -220,6 +306,9 @@ class RobotView(QWidget):
         self.glwin.setFlag(Qt.WindowType.WindowDoesNotAcceptFocus, True)
         self.glwin.setBackgroundColor(BACKGROUND)
         self.glwin.on_double_click = self.fit
+        self.camera_touched = False   # True once the operator moved the camera
+        self.glwin.on_resize = self._resized
+        self.glwin.on_camera_moved = self._camera_moved
         self.container: QWidget = QWidget.createWindowContainer(self.glwin, self)
         self.container.setMinimumSize(240, 240)
         self.container.setFocusPolicy(Qt.FocusPolicy.NoFocus)
@@ -245,11 +334,12 @@ class RobotView(QWidget):
                                   antialias=False)
         self.grid.setSpacing(250, 250, 1)
         w.addItem(self.grid)
-        pos, col = robotmesh.axes_lines(400.0)
+        pos, col = robotmesh.axes_lines(650.0)
         self.base_axes = gl.GLLinePlotItem(pos=pos, color=col, mode="lines", width=3,
-                                           antialias=False)
+                                           antialias=False, glOptions=_ON_TOP)
+        self.base_axes.setDepthValue(10)
         w.addItem(self.base_axes)
-        self.base_label = self._label("base", (0.0, -60.0, 0.0))
+        self.base_label = self._label("base", (660.0, 0.0, 20.0))
         # One mesh per link (its parts merged, colours per vertex): 7 draw calls.
         by_link: dict[int, list[robotmesh.Part]] = {}
         for p in robotmesh.body_parts(self.robot):
@@ -282,9 +372,12 @@ class RobotView(QWidget):
         self.tool_item.setVisible(False)
         pos, col = robotmesh.axes_lines(180.0)
         self.tcp_axes = gl.GLLinePlotItem(pos=pos, color=col, mode="lines", width=3,
-                                          antialias=False, parentItem=self.flange_item)
+                                          antialias=False, parentItem=self.flange_item,
+                                          glOptions=_ON_TOP)
+        self.tcp_axes.setDepthValue(10)
         self.tcp_label = _Label(parentItem=self.flange_item, pos=(0.0, 0.0, 0.0), text="TCP",
                                 color=(235, 240, 245, 255), font=QFont("DejaVu Sans", 9))
+        self.tcp_label.setDepthValue(20)
         self.user_axes: list[gl.GLLinePlotItem] = []
         self.user_labels: list[_Label] = []
         # The trace: a preallocated double-length buffer, the shown part contiguous.
@@ -308,6 +401,7 @@ class RobotView(QWidget):
                parent: Any = None) -> _Label:
         item = _Label(parentItem=parent, pos=pos, text=text, color=(235, 240, 245, 255),
                       font=QFont("DejaVu Sans", 9))
+        item.setDepthValue(20)
         if parent is None:
             self.glwin.addItem(item)
         return item
@@ -315,7 +409,8 @@ class RobotView(QWidget):
     # ---- live data -----------------------------------------------------------------------
     def _on_status(self, s: Any) -> None:
         q = tuple(s.joints_deg)
-        if q != self._q:
+        # Changes below what a pixel can show do not repaint (encoder noise at standstill).
+        if self._q is None or max(abs(a - b) for a, b in zip(q, self._q, strict=True)) > 1e-4:
             self._q = q
             self._frames = robotmesh.joint_frames(self.robot, q)
             for k, item in enumerate(self.link_items):
@@ -350,7 +445,9 @@ class RobotView(QWidget):
             active = name == s.frame
             pos, col = robotmesh.axes_lines(320.0 if active else 240.0)
             axes = gl.GLLinePlotItem(pos=pos, color=col, mode="lines",
-                                     width=4 if active else 2, antialias=False)
+                                     width=4 if active else 2, antialias=False,
+                                     glOptions=_ON_TOP)
+            axes.setDepthValue(10)
             axes.setTransform(m)
             self.glwin.addItem(axes)
             self.user_axes.append(axes)
@@ -418,11 +515,15 @@ class RobotView(QWidget):
         self.preview_item.setVisible(True)
 
     # ---- camera ----------------------------------------------------------------------------
-    PRESETS = {"iso": (-50.0, 22.0), "front": (0.0, 8.0), "side": (-90.0, 8.0),
-               "top": (-90.0, 90.0)}
+    def _resized(self) -> None:
+        if not self.camera_touched:
+            self.fit()
+
+    def _camera_moved(self) -> None:
+        self.camera_touched = True
 
     def set_preset(self, key: str) -> None:
-        az, el = self.PRESETS[key]
+        az, el = PRESETS[key]
         self.glwin.setCameraPosition(azimuth=az, elevation=el)
         self.fit()
 
@@ -441,7 +542,9 @@ class RobotView(QWidget):
         return np.concatenate(pts)
 
     def fit(self) -> None:
-        """Centre the camera on the scene and back off until all of it shows."""
+        """Centre the camera on the scene and back off until all of it shows (and
+        keep it fitted on resizes until the operator moves the camera)."""
+        self.camera_touched = False
         centre, radius = robotmesh.bounds(self.scene_points())
         w = self.glwin
         aspect = max(w.height(), 1) / max(w.width(), 1)
@@ -456,7 +559,7 @@ class RobotView(QWidget):
         """The GL window's last frame (the widget grab cannot see a native window)."""
         if not self.glwin.isExposed():
             return None
-        img = self.glwin.grabFramebuffer()
+        img = self.glwin.grab_frame()
         return None if img.isNull() else img
 
     def retranslate(self) -> None:

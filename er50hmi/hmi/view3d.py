@@ -387,12 +387,13 @@ class RobotView(QWidget):
         self._trace_last: np.ndarray | None = None
         self.trace_item = gl.GLLinePlotItem(pos=np.zeros((0, 3), np.float32),
                                             color=(1.0, 0.82, 0.25, 1.0), width=2,
-                                            mode="line_strip", antialias=False)
-        self.trace_item.setGLOptions("translucent")
+                                            mode="line_strip", antialias=False,
+                                            glOptions="opaque")
         w.addItem(self.trace_item)
         self.preview_item = gl.GLLinePlotItem(pos=np.zeros((0, 3), np.float32),
                                               color=(0.3, 0.95, 1.0, 1.0), width=2,
-                                              mode="line_strip", antialias=False)
+                                              mode="line_strip", antialias=False,
+                                              glOptions="opaque")
         self.preview_item.setVisible(False)
         w.addItem(self.preview_item)
         self.preview_points = 0

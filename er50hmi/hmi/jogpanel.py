@@ -14,10 +14,11 @@ auto-repeat is part of the same press).
 from __future__ import annotations
 
 import json
+import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from PySide6.QtCore import QEvent, QObject, Qt, Signal
+from PySide6.QtCore import QEvent, QObject, Qt, QTimer, Signal
 from PySide6.QtGui import QFont, QFontMetrics, QKeyEvent, QKeySequence
 from PySide6.QtWidgets import (
     QAbstractSpinBox,
@@ -50,10 +51,41 @@ from er50hmi.motion.status import (
 )
 
 KEYS_SETTING = "jog/keys"
+# The pages redraw at most this often (ms): readouts and verdicts at 30 Hz are as good
+# to the eye as at the status rate, for half the GUI thread's time.
+REFRESH_MS = 33
 # The selected segment must stand out as clearly as the header's (style.qss has no
 # rule for plain checkable buttons).
 _SEGMENT_STYLE = ("QPushButton:checked { background: #3d8bfd; color: white; "
                   "font-weight: bold; border: 1px solid #2f6fd0; }")
+
+
+class Throttle(QObject):
+    """Calls ``fn`` at most every ``interval_ms``: at once when the last call is that old,
+    else once when the interval is over (so the latest state is never left unshown)."""
+
+    def __init__(self, interval_ms: int, fn: Callable[[], None],
+                 parent: QObject | None = None) -> None:
+        super().__init__(parent)
+        self._fn = fn
+        self._interval_s = interval_ms / 1000.0
+        self._last = -1e9
+        self._timer = QTimer(self)
+        self._timer.setSingleShot(True)
+        self._timer.timeout.connect(self._fire)
+
+    def poke(self) -> None:
+        if self._timer.isActive():
+            return
+        wait = self._last + self._interval_s - time.monotonic()
+        if wait <= 0:
+            self._fire()
+        else:
+            self._timer.start(max(1, int(wait * 1000)))
+
+    def _fire(self) -> None:
+        self._last = time.monotonic()
+        self._fn()
 
 
 class SpeedModeBar(QWidget):

@@ -70,7 +70,8 @@ def test_warning_way_out_x_in_base_step_and_tool_frame(hmi):
     for k in (3, 4, 5):
         assert _angle_diff(after[k], before[k]) < 0.01, (k, before, after)
     assert "released" in page.why.text()
-    assert page.in_base[X].text().split()[1] == f"{hmi.status.tcp_pose[0]:.3f}"
+    hmi.wait(lambda: page.in_base[X].text().split()[1] == f"{hmi.status.tcp_pose[0]:.3f}",
+             1, "the readout to show the pose")
 
     # One incremental press of 1 mm: exactly 1 mm along +X.
     hmi.qtbot.mouseClick(page.steps.buttons[1.0], LEFT)

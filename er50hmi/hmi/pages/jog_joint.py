@@ -28,11 +28,13 @@ from er50hmi.hmi.context import AppContext
 from er50hmi.hmi.i18n import reason_text
 from er50hmi.hmi.jogpanel import (
     KEYS_SETTING,
+    REFRESH_MS,
     EndCause,
     JogSession,
     KeyJog,
     SpeedModeBar,
     StepBar,
+    Throttle,
     apply_verdict,
     page_lock,
     set_text,
@@ -239,7 +241,8 @@ class JointJogPage(Page):
         names = [jog_name(a, d) for a in AXES for d in (-1, 1)]
         self.keyjog = KeyJog(self, ctx.settings, names, self._key_start, self._key_end)
         ctx.hub.settings_changed.connect(self._settings_changed)
-        ctl.status_changed.connect(self.refresh)
+        self._throttle = Throttle(REFRESH_MS, lambda: self.refresh(ctl.status), self)
+        ctl.status_changed.connect(lambda _s: self.isVisible() and self._throttle.poke())
         ctl.connection_changed.connect(lambda _: self.refresh(ctl.status))
         self.retranslate()
 
@@ -283,6 +286,7 @@ class JointJogPage(Page):
     def _key_start(self, name: str, token: object) -> None:
         axis, direction = int(name[1]), (1 if name[2] == "+" else -1)
         b = self.buttons[(axis, direction)]
+        self.refresh(self.ctx.controller.status)   # judged on the latest status, not 33 ms ago
         if not b.isEnabled() or self.session.holding:
             return   # the same rules as the button (its tooltip says why)
         b.setDown(True)

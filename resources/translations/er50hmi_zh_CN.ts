@@ -1123,6 +1123,10 @@ Replace it?</source>
             <translation>从程序文件夹中删除 {0} 吗？此操作无法撤销。</translation>
         </message>
         <message>
+            <source>Its unsaved changes in the editor are lost too.</source>
+            <translation>编辑器中未保存的更改也会丢失。</translation>
+        </message>
+        <message>
             <source>Deleted {0}</source>
             <translation>已删除 {0}</translation>
         </message>
@@ -1313,8 +1317,8 @@ Replace it?</source>
             <translation>停止</translation>
         </message>
         <message>
-            <source>Reset</source>
-            <translation>复位</translation>
+            <source>Reset program</source>
+            <translation>复位程序</translation>
         </message>
         <message>
             <source>Override</source>
@@ -1367,6 +1371,30 @@ Replace it?</source>
         <message>
             <source>Run from cursor</source>
             <translation>从光标处运行</translation>
+        </message>
+        <message>
+            <source>Disabled</source>
+            <translation>未使能</translation>
+        </message>
+        <message>
+            <source>Standby</source>
+            <translation>待机</translation>
+        </message>
+        <message>
+            <source>Moving</source>
+            <translation>运动中</translation>
+        </message>
+        <message>
+            <source>Homing</source>
+            <translation>回原点</translation>
+        </message>
+        <message>
+            <source>Stopping</source>
+            <translation>停止中</translation>
+        </message>
+        <message>
+            <source>Error stop</source>
+            <translation>错误停止</translation>
         </message>
         <message>
             <source> (paused)</source>

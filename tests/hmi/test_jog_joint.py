@@ -315,6 +315,7 @@ def test_automatic_lock_limit_refusal_and_keyboard_jog(hmi):
     # Still the one press of the key (a lapse on a starved GUI thread would stop it too).
     assert hmi.controller.holding and list(page.keyjog.held) == ["J1+"]
     assert page.session.source is page.keyjog.held["J1+"]
+    assert page.buttons[(1, 1)].isDown() and page.buttons[(1, 1)].isEnabled()  # shows the key
     assert hmi.status.cmd_joint_vel_deg_s[0] > 0 or "lease lapsed" in page.why.text()
     hmi.qtbot.keyRelease(page.buttons[(1, 1)], Qt.Key.Key_W)
     hmi.wait_status(_stands_still, 3, "the key release to stop J1")

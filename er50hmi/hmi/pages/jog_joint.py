@@ -352,9 +352,9 @@ class JointJogPage(Page):
                 "J{0} PLCopen state: {1}").format(a, st_.value)))
         step = self.steps.step
         for (axis, direction), b in self.buttons.items():
-            if b.holding or b is self.session.source:
-                continue   # re-judging the held button would end its press
             name = jog_name(axis, direction)
+            if b.holding or (self.session.holding and self.session.label == name):
+                continue   # re-judging the held button (or key) would end its press
             if self.session.paused_step(name):
                 apply_verdict(b, ctl.verdict(guards.can_resume),
                              self.tr("Press and hold to finish the paused step"))

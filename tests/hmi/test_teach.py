@@ -8,6 +8,7 @@ import numpy as np
 from PySide6.QtCore import Qt
 
 from er50hmi.hmi import pointtable as pt
+from er50hmi.motion.status import PauseReason
 from er50hmi.program import teach
 from er50hmi.program.files import ProgramStore
 from tests.hmi.moving import move_joints
@@ -154,36 +155,50 @@ def test_teach_record_insert_edit_delete_rename_save_round_trip(hmi):
     assert page.points[_row(page, "Corner")].joints[0] != 12.5      # the table follows
 
 
+def _hold_until(hmi, button, predicate, timeout_s, what):
+    """Press ``button`` and keep it pressed until ``predicate(status)``; a pause from a lapsed
+    lease (a GUI stall on the loaded test machine) is answered by pressing again, as an
+    operator would. The caller releases."""
+    hmi.qtbot.mousePress(button, Qt.MouseButton.LeftButton)
+
+    def check():
+        s = hmi.status
+        if s.paused and s.pause_reason is PauseReason.LEASE:
+            hmi.qtbot.mouseRelease(button, Qt.MouseButton.LeftButton)
+            hmi.qtbot.mousePress(button, Qt.MouseButton.LeftButton)
+            hmi.settle(0.1)
+        return predicate(s)
+
+    hmi.wait(check, timeout_s, what)
+
+
+def _at(joints):
+    return lambda s: not s.moving and max(
+        abs(a - b) for a, b in zip(s.joints_deg, joints, strict=True)) < 0.01
+
+
 def test_move_to_point_is_hold_to_run_in_manual(hmi):
     doc = _open(hmi)
     page = hmi.page("teach")
     hmi.power_on()
-    target = teach.get_point(doc.text(), "AbovePick").joints
+    points = {p.name: p.joints for p in teach.list_points(doc.text())}
     page.select_points(["AbovePick"])
     page.move_speed.setValue(40)
     move = page.move
     hmi.wait(move.isEnabled, 5, "Move to point enabled")
     assert "hold" in move.text()
-    hmi.qtbot.mousePress(move, Qt.MouseButton.LeftButton)
-    hmi.wait_status(lambda s: s.moving, 3, "the MoveJ starts")
-    hmi.settle(0.3)
-    hmi.qtbot.mouseRelease(move, Qt.MouseButton.LeftButton)
-    st = hmi.wait_status(lambda s: s.paused or not s.moving, 3, "release pauses it")
+    try:
+        _hold_until(hmi, move, lambda s: s.moving and s.joints_deg[0] < -3.0, 10, "on its way")
+    finally:
+        hmi.qtbot.mouseRelease(move, Qt.MouseButton.LeftButton)
+    st = hmi.wait_status(lambda s: s.paused and not any(s.cmd_joint_vel_deg_s), 5,
+                         "release pauses it, at rest")
     j1 = st.joints_deg[0]
     assert -35.0 < j1 < 0.0                        # on its way, not there
     hmi.settle(0.3)
     assert abs(hmi.status.joints_deg[0] - j1) < 0.5
-    hmi.qtbot.mousePress(move, Qt.MouseButton.LeftButton)   # press again: it goes on
-    try:
-        def arrived():
-            s = hmi.status
-            if s.paused:      # a GUI stall on the loaded machine lapsed the lease: re-press
-                hmi.qtbot.mouseRelease(move, Qt.MouseButton.LeftButton)
-                hmi.qtbot.mousePress(move, Qt.MouseButton.LeftButton)
-                hmi.settle(0.1)
-            return not s.moving and max(
-                abs(a - b) for a, b in zip(s.joints_deg, target, strict=True)) < 0.01
-        hmi.wait(arrived, 60, "the robot at AbovePick")
+    try:                                           # press again: it goes on, and arrives
+        _hold_until(hmi, move, _at(points["AbovePick"]), 60, "the robot at AbovePick")
     finally:
         hmi.qtbot.mouseRelease(move, Qt.MouseButton.LeftButton)
 
@@ -191,22 +206,14 @@ def test_move_to_point_is_hold_to_run_in_manual(hmi):
     # motion is abandoned, never resumed towards the old target).
     page.select_points(["AbovePlace"])
     hmi.wait(move.isEnabled, 5, "Move to point enabled")
-    hmi.qtbot.mousePress(move, Qt.MouseButton.LeftButton)
-    hmi.wait_status(lambda s: s.moving and s.joints_deg[0] > -30.0, 5, "towards AbovePlace")
-    hmi.qtbot.mouseRelease(move, Qt.MouseButton.LeftButton)
-    hmi.wait_status(lambda s: s.paused or not s.moving, 3, "paused")
-    pick = teach.get_point(doc.text(), "Pick").joints
-    page.select_points(["Pick"])
-    hmi.qtbot.mousePress(move, Qt.MouseButton.LeftButton)
     try:
-        def at_pick():
-            s = hmi.status
-            if s.paused and s.active_command == "MoveJ" and page._move_target == tuple(pick):
-                hmi.qtbot.mouseRelease(move, Qt.MouseButton.LeftButton)
-                hmi.qtbot.mousePress(move, Qt.MouseButton.LeftButton)
-                hmi.settle(0.1)
-            return not s.moving and max(
-                abs(a - b) for a, b in zip(s.joints_deg, pick, strict=True)) < 0.01
-        hmi.wait(at_pick, 60, "the robot at Pick")
+        _hold_until(hmi, move, lambda s: s.moving and s.joints_deg[0] > -30.0, 10,
+                    "towards AbovePlace")
+    finally:
+        hmi.qtbot.mouseRelease(move, Qt.MouseButton.LeftButton)
+    hmi.wait_status(lambda s: s.paused and not any(s.cmd_joint_vel_deg_s), 5, "paused")
+    page.select_points(["Pick"])
+    try:
+        _hold_until(hmi, move, _at(points["Pick"]), 60, "the robot at Pick")
     finally:
         hmi.qtbot.mouseRelease(move, Qt.MouseButton.LeftButton)

@@ -45,7 +45,7 @@ from er50hmi.hmi.widgets import HoldButton, show_verdict
 from er50hmi.motion import commands as c
 from er50hmi.motion import guards
 from er50hmi.motion.guards import Verdict
-from er50hmi.motion.status import Status
+from er50hmi.motion.status import Reply, ReplyKind, Status
 from er50hmi.program import teach
 from er50hmi.program.teach import TeachError, TeachPoint
 
@@ -65,6 +65,7 @@ class TeachPage(Page):
         self._dirty = False
         self._building = False
         self._move_target: tuple[float, ...] | None = None
+        self._after_abort: tuple[int, c.Command] | None = None
         self._config_cache: dict[tuple[float, ...], str] = {}
         robot = ctx.robot
 
@@ -207,6 +208,7 @@ class TeachPage(Page):
         ctx.controller.connection_changed.connect(
             lambda _: self._refresh_controls(ctx.controller.status))
         ctx.hub.frames_changed.connect(self._frames_changed)
+        ctx.controller.reply_arrived.connect(self._reply)
         self._motion_changed()
         self.retranslate()
         self._show_columns(self.columns.currentIndex())
@@ -597,15 +599,29 @@ class TeachPage(Page):
         cmd = c.MoveJ(joints_deg=q, speed_percent=float(self.move_speed.value()))
         resumable = st.paused and st.active_command == "MoveJ"
         if resumable and self._move_target != q:
-            # A motion to another target is paused: it must not resume towards it.
+            # A motion to another target is paused: it must not resume towards it. The new
+            # MoveJ goes once the abort is done (sent with it, the abort could discard it).
             if st.mode is c.OperatingMode.MANUAL:
                 ctl.press_hold(self.move)
-            ctl.send(c.Abort())
-            ctl.send(cmd)
+            self._after_abort = (ctl.send(c.Abort()), cmd)
         else:
             ctl.motion_press(cmd, self.move)
         self._move_target = q
         self.set_message(self.tr("Moving to {0}").format(p.name))
+
+    def _reply(self, reply: Reply) -> None:
+        pending = self._after_abort
+        if pending is None or reply.id != pending[0]:
+            return
+        if reply.kind is ReplyKind.DONE:
+            self._after_abort = None
+            ctl = self.ctx.controller
+            if self.move.holding or ctl.status.mode is not c.OperatingMode.MANUAL:
+                ctl.send(pending[1])
+        elif reply.kind in (ReplyKind.REJECTED, ReplyKind.FAILED):
+            self._after_abort = None
+            self.set_message(self.tr("Cannot move: {0}").format(reason_text(reply.reason)),
+                             error=True)
 
     # ---- program lines -----------------------------------------------------------------
     def _motion_changed(self) -> None:

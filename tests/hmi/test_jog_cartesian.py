@@ -109,3 +109,21 @@ def test_warning_near_a_joint_limit_offers_joint_jog(hmi):
     hmi.wait(lambda: "range limit" in page.warning.text(), 3, "the joint-limit warning")
     assert page.warning.isVisible() and "J5" in page.warning.text()
     assert page.to_joint.isVisible()
+
+    # A user frame turned 90 deg about z: it appears in the selector; chosen, the jog
+    # axes are its axes and the readout is the TCP in it (the core's numbers).
+    from er50hmi.motion import commands as c
+
+    hmi.controller.send(c.DefineFrame(name="table", kind="user",
+                                      pose=(100.0, 0.0, 0.0, 0.0, 0.0, 90.0)))
+    hmi.wait(lambda: page.frame.findData("table") >= 0, 3, "the user frame listed")
+    i = page.frame.findData("table")
+    page.frame.setCurrentIndex(i)
+    page.frame.activated.emit(i)
+    st = hmi.wait_status(lambda s: s.frame == "table", 3, "the user frame selected")
+    r = page.frame_axes(st)
+    assert np.allclose(r[:, 0], (0, 1, 0), atol=1e-9) and np.allclose(r[:, 2], (0, 0, 1))
+    hmi.wait(lambda: page.in_frame[X].text().split()[1] == f"{hmi.status.tcp_pose_frame[0]:.3f}",
+             1, "the readout in the user frame")
+    assert page.in_frame[X].text() != page.in_base[X].text()
+    assert "+X (+0.00, +1.00, +0.00)" in page.axes_text.text().replace("\u00a0", " ")

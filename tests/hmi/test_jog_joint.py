@@ -247,6 +247,14 @@ def test_automatic_lock_limit_refusal_and_keyboard_jog(hmi):
     for b in page.buttons.values():
         assert not b.isEnabled()
         assert "MANUAL" in b.toolTip()
+    # Were a button enabled on a stale status, the controller refuses and the line says why.
+    stale = page.buttons[(1, 1)]
+    stale.setEnabled(True)
+    hmi.qtbot.mousePress(stale, LEFT)
+    hmi.wait(lambda: "refused" in page.why.text(), 3, "why: refused")
+    assert "MANUAL" in page.why.text() and page.why.level == "error"
+    hmi.qtbot.mouseRelease(stale, LEFT)
+    assert hmi.status.cmd_joints_deg[0] == 0.0
     hmi.set_mode(OperatingMode.MANUAL)
     hmi.wait(lambda: not page.lock.isVisible(), 3, "the lock to lift")
 

@@ -444,12 +444,13 @@ class PlotsPanel(QWidget):
 def y_range(current: tuple[float, float], lo: float, hi: float, min_span: float
             ) -> tuple[float, float] | None:
     """The new y range for data in [lo, hi], or None to keep ``current``: kept while
-    the data fits inside and fills at least a third of it (the axes then stay
-    still instead of twitching every frame)."""
+    the data fits inside (clear of the edges) and fills at least a third of it (the
+    axes then stay still instead of twitching every frame)."""
     span = max(hi - lo, min_span)
     mid = (lo + hi) / 2.0
     c_lo, c_hi = current
-    if c_lo <= lo and hi <= c_hi and (c_hi - c_lo) <= 3.0 * span * 1.1:
+    margin = 0.04 * (c_hi - c_lo)      # a line on the frame's edge is hard to see
+    if c_lo + margin <= lo and hi <= c_hi - margin and (c_hi - c_lo) <= 3.0 * span * 1.1:
         return None
     half = span * 0.6
     return mid - half, mid + half

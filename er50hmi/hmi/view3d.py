@@ -425,10 +425,16 @@ class RobotView(QWidget):
         tool = np.eye(4)
         users: list[tuple[str, np.ndarray]] = []
         for kind, name, pose in s.frame_poses:
+            try:
+                m = self.robot.pose_to_matrix(pose)
+            except (TypeError, ValueError):
+                continue
+            if not np.isfinite(m).all():
+                continue       # a frame that cannot be drawn is left out, not drawn wrong
             if kind == "tool" and name == s.tool:
-                tool = self.robot.pose_to_matrix(pose)
+                tool = m
             elif kind == "user":
-                users.append((name, self.robot.pose_to_matrix(pose)))
+                users.append((name, m))
         self._tool = tool
         self.tcp_axes.setTransform(tool)
         self.tcp_label.setData(pos=tool[:3, 3] + tool[:3, :3] @ np.array([30.0, 30.0, 30.0]),
@@ -505,8 +511,13 @@ class RobotView(QWidget):
         """The program path preview: (N, 3) mm in the base frame, or None to hide it."""
         arr = None
         if path is not None:
-            arr = np.asarray(path, dtype=np.float32).reshape(-1, 3)
-            arr = arr[np.isfinite(arr).all(axis=1)]
+            try:
+                arr = np.asarray(path, dtype=np.float32)
+                arr = arr.reshape(-1, 3) if arr.ndim != 2 or arr.shape[1] != 3 else arr
+            except (TypeError, ValueError):
+                arr = None      # not an (N, 3) path: nothing to preview
+            if arr is not None:
+                arr = arr[np.isfinite(arr).all(axis=1)]
         if arr is None or len(arr) < 2:
             self.preview_points = 0
             self.preview_item.setVisible(False)

@@ -50,6 +50,7 @@ def test_decimation_keeps_spikes_and_the_newest_time():
     assert out[-1, 0] == rows[-1, 0]
     # The y range stays put while the data fits, and follows when it leaves.
     assert y_range((-1.0, 1.0), -0.5, 0.6, 0.1) is None
+    assert y_range((0.0, 1.0), 0.0, 0.0, 1.0) is not None   # a line on the edge moves in
     lo, hi = y_range((-1.0, 1.0), 0.0, 5.0, 0.1)
     assert lo < 0.0 and hi > 5.0
 

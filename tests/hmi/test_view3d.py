@@ -136,6 +136,11 @@ def test_view_draws_follows_the_joints_trace_preview_and_mouse(hmi):
     assert cyan.sum() > 30, "the preview path is not drawn"
     hmi.ctx.hub.preview_path.emit(None)
     assert not view.preview_item.visible()
+    hmi.ctx.hub.preview_path.emit(np.arange(5.0))              # not (N, 3): nothing shown
+    assert not view.preview_item.visible()
+    hmi.ctx.hub.preview_path.emit([[0, 0, 0], [np.nan, 0, 0], [100, 0, 0]])
+    assert view.preview_item.visible() and view.preview_points == 2   # the NaN left out
+    hmi.ctx.hub.preview_path.emit(None)
 
     # Mouse: a drag orbits the camera; double-click (or Fit) brings the fitted view back.
     az = view.glwin.opts["azimuth"]

@@ -287,7 +287,7 @@ class CartesianJogPage(Page):
                 b.setDown(False)
 
     def release_holds(self) -> None:
-        self.session.cause = self.tr("the window lost focus")
+        self.session.cause = self.tr("focus left the page (other window, dialog, page change)")
         try:
             self.keyjog.end_all()
             super().release_holds()

@@ -302,7 +302,7 @@ class JointJogPage(Page):
 
     def release_holds(self) -> None:
         # The window lost focus, a dialog opened, the page changed: say so on the line.
-        self.session.cause = self.tr("the window lost focus")
+        self.session.cause = self.tr("focus left the page (other window, dialog, page change)")
         try:
             self.keyjog.end_all()
             super().release_holds()

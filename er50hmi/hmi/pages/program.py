@@ -1015,6 +1015,14 @@ class ProgramPage(Page):
             tab.doc.set_lock(lock)
             self._retitle(tab)
         self.panel.show_state(st, doc.name if doc is not None else "")
+        if (st is not None and st.state is RunState.PAUSED
+                and "hold-to-run released" in st.message
+                and any(b.holding for b in self.panel.holds.values())):
+            # Paused by the worker while the button is still pressed: the GUI thread
+            # did not renew the lease in time. Motion waits for a new press, by design.
+            self._say(self.tr("The hold-to-run lease lapsed while the button was held (the "
+                              "HMI did not answer in time): release it and press again to "
+                              "continue"))
         self._show_statement(st)
         self.ctx.hub.executor_status.emit(st)
         self.refresh_controls()

@@ -264,9 +264,10 @@ class ToolCalibrationPanel(QWidget):
     def save_verdict(self) -> Verdict:
         res = self.result
         if len(self.points) < MIN_TCP_POSES:
-            return Verdict(False, f"record at least {MIN_TCP_POSES} touches first")
+            return Verdict(False, self.tr("record at least {0} touches first").format(
+                MIN_TCP_POSES))
         if res is None:
-            return Verdict(False, "the calibration is being computed")
+            return Verdict(False, self.tr("the calibration is being computed"))
         if not res.ok:
             return Verdict(False, res.reason)
         why = name_problem(self.name.text().strip())
@@ -379,8 +380,8 @@ class UserFrameCalibrationPanel(QWidget):
         v = record_verdict(self.ctx)
         p = self.tcp_now() if v else None
         if v and p is None:
-            v = Verdict(False, f"the active tool {self.ctx.controller.status.tool!r} has no "
-                               "known pose")
+            v = Verdict(False, self.tr("the active tool {0} has no known pose").format(
+                self.ctx.controller.status.tool))
         if not v:
             self._say(self.tr("Not recorded: {0}").format(reason_text(v.reason)), True)
             return v.reason
@@ -449,9 +450,9 @@ class UserFrameCalibrationPanel(QWidget):
     def save_verdict(self) -> Verdict:
         res = self.result
         if any(p is None for p in self.points):
-            return Verdict(False, "record the three points first")
+            return Verdict(False, self.tr("record the three points first"))
         if res is None:
-            return Verdict(False, "the frame is being computed")
+            return Verdict(False, self.tr("the frame is being computed"))
         if not res.ok:
             return Verdict(False, res.reason)
         why = name_problem(self.name.text().strip())

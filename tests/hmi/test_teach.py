@@ -95,6 +95,12 @@ def test_teach_record_insert_edit_delete_rename_save_round_trip(hmi):
     assert "Point Grip =" in doc.text() and "Point Pick =" not in doc.text()
     page.table.item(_row(page, "P0"), pt.NAME_COL).setText("Corner")    # or in the cell
     assert "Point Corner =" in doc.text()
+    before = doc.text()
+    for bad, why in (("1x", "not a valid point name"), ("MoveL", "not a valid point name"),
+                     ("Place", "already exists")):
+        page.table.item(_row(page, "Corner"), pt.NAME_COL).setText(bad)
+        assert doc.text() == before and why in page.message.text(), bad
+        assert page.table.item(_row(page, "Corner"), pt.NAME_COL).text() == "Corner"
 
     # Bad cell values: refused with the reason, the text and the table unchanged.
     r = _row(page, "Grip")

@@ -341,7 +341,7 @@ class FramesPage(Page):
     # ---- enabling ----------------------------------------------------------------------
     def _refresh_controls(self, s: Status) -> None:
         ctl = self.ctx.controller
-        idle = Verdict(False, "a change is being saved") if self._writing else guards.OK
+        idle = Verdict(False, self.tr("a change is being saved")) if self._writing else guards.OK
         robot_tool = self.ctx.robot.model.tool_name
         for kind, form, delete in (("tool", self.tool_form, self.delete_tool),
                                    ("user", self.user_form, self.delete_user)):
@@ -351,9 +351,9 @@ class FramesPage(Page):
                                                  "controller"))
             sel = self._selected_name(kind)
             if sel is None:
-                dv = Verdict(False, "select one in the table first")
+                dv = Verdict(False, self.tr("select one in the table first"))
             elif kind == "tool" and sel == robot_tool:
-                dv = Verdict(False, "the robot file's tool cannot be deleted")
+                dv = Verdict(False, self.tr("the robot file's tool cannot be deleted"))
             else:
                 dv = idle if not idle else ctl.verdict(guards.can_delete_frame, sel, kind)
             show_verdict(delete, dv, self.tr("Delete from the cell folder and the controller"))
@@ -361,10 +361,10 @@ class FramesPage(Page):
         frame = self.frame_combo.currentText()
         vt = idle if not idle else ctl.verdict(guards.can_select_tool, tool)
         if vt and tool == s.tool:
-            vt = Verdict(False, f"{tool} is the active tool")
+            vt = Verdict(False, self.tr("{0} is the active tool").format(tool))
         vf = idle if not idle else ctl.verdict(guards.can_select_frame, frame)
         if vf and frame == s.frame:
-            vf = Verdict(False, f"{frame} is the active frame")
+            vf = Verdict(False, self.tr("{0} is the active frame").format(frame))
         show_verdict(self.select_tool, vt, self.tr("Make it the active tool (saved)"))
         show_verdict(self.select_frame, vf, self.tr("Make it the active frame (saved)"))
         self.tool_calib.refresh(s)
@@ -376,8 +376,8 @@ class FramesPage(Page):
         if why:
             return Verdict(False, why)
         if kind == "tool" and name == self.ctx.robot.model.tool_name:
-            return Verdict(False, f"tool {name!r} is the robot file's tool: change it in the "
-                                  "robot file")
+            return Verdict(False, self.tr("tool {0} is the robot file's tool: change it in "
+                                          "the robot file").format(name))
         if pose is not None:
             why = pose_problem(list(pose))
             if why:
@@ -444,7 +444,7 @@ class FramesPage(Page):
     def delete(self, kind: str, name: str) -> str:
         v = self.ctx.controller.verdict(guards.can_delete_frame, name, kind)
         if v and kind == "tool" and name == self.ctx.robot.model.tool_name:
-            v = Verdict(False, "the robot file's tool cannot be deleted")
+            v = Verdict(False, self.tr("the robot file's tool cannot be deleted"))
         if not v or self._writing:
             why = v.reason if not v else "a change is being saved"
             self.set_message(self.tr("Not deleted: {0}").format(reason_text(why)), error=True)

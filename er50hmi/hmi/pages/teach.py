@@ -457,7 +457,7 @@ class TeachPage(Page):
 
     def record_verdict(self) -> Verdict:
         if self.document is None:
-            return Verdict(False, "no program is open")
+            return Verdict(False, self.tr("no program is open"))
         if self.document.lock_reason:
             return Verdict(False, self.document.lock_reason)
         v = self.ctx.controller.verdict(lambda s: guards.OK)
@@ -465,9 +465,9 @@ class TeachPage(Page):
             return v
         st = self.ctx.controller.status
         if st.moving:
-            return Verdict(False, "the robot is moving: record at standstill")
+            return Verdict(False, self.tr("the robot is moving: record at standstill"))
         if self._tool(st.tool) is None:
-            return Verdict(False, f"the active tool {st.tool!r} has no known pose")
+            return Verdict(False, self.tr("the active tool {0} has no known pose").format(st.tool))
         return guards.OK
 
     def record_point(self, where: str | None) -> str:
@@ -476,7 +476,7 @@ class TeachPage(Page):
         v = self.record_verdict()
         ref = self.current_point()
         if v and where is not None and ref is None:
-            v = Verdict(False, "select the point to insert next to first")
+            v = Verdict(False, self.tr("select the point to insert next to first"))
         if not v:
             why = reason_text(v.reason)
             self.set_message(self.tr("Not recorded: {0}").format(why), error=True)
@@ -582,7 +582,7 @@ class TeachPage(Page):
     def move_verdict(self) -> Verdict:
         p = self.current_point()
         if p is None:
-            return Verdict(False, "select a point first")
+            return Verdict(False, self.tr("select a point first"))
         return self.ctx.controller.verdict(guards.can_move)
 
     def _move_pressed(self) -> None:
@@ -692,9 +692,9 @@ class TeachPage(Page):
         tips = self._tips
         show_verdict(self.record, v, tips["record"])
         for key, b in (("before", self.insert_before), ("after", self.insert_after)):
-            vb = v if not v or has else Verdict(False, "select a point first")
+            vb = v if not v or has else Verdict(False, self.tr("select a point first"))
             show_verdict(b, vb, tips[key])
-        sel = Verdict(True) if has else Verdict(False, "select a point first")
+        sel = Verdict(True) if has else Verdict(False, self.tr("select a point first"))
         locked = self.document.lock_reason
         if locked:
             sel = Verdict(False, locked)

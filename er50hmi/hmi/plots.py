@@ -134,13 +134,16 @@ class SampleHistory:
         self.total += n
         return n
 
-    def window(self, seconds: float) -> np.ndarray:
-        """The rows of the last ``seconds`` (a view)."""
+    def window(self, seconds: float, end_t: float | None = None) -> np.ndarray:
+        """The rows of the ``seconds`` up to ``end_t`` (default: the newest), a view."""
         d = self.data
         if len(d) == 0:
             return d
-        start = int(np.searchsorted(d[:, _T], d[-1, _T] - seconds, side="left"))
-        return d[start:]
+        end = len(d) if end_t is None else int(np.searchsorted(d[:, _T], end_t, side="right"))
+        if end == 0:
+            return d[:0]
+        start = int(np.searchsorted(d[:, _T], d[end - 1, _T] - seconds, side="left"))
+        return d[start:end]
 
 
 def peak_decimate(rows: np.ndarray, max_points: int) -> np.ndarray:
@@ -314,8 +317,11 @@ class PlotsPanel(QWidget):
     def _window_changed(self, _index: int) -> None:
         self._drawn_flat = False
         self.ctx.settings.setValue("plots/window_s", int(self.window_s))
-        if self.paused:
-            self._frozen = self.history.window(self.window_s).copy()
+        if self.paused and self._frozen is not None and len(self._frozen):
+            # Still the moment of the pause, with the new window (as far as the
+            # history reaches back).
+            self._frozen = self.history.window(self.window_s,
+                                               end_t=float(self._frozen[-1, _T])).copy()
         self._apply_window()
         self._dirty = True
         self.redraw()

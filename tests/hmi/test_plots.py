@@ -35,6 +35,8 @@ def test_history_ring_velocity_and_reset():
     vel = d[:, COLUMNS.index("vel1_deg_s")]
     np.testing.assert_allclose(vel, 10.0, rtol=1e-6)
     assert len(h.window(0.05)) == 26                  # 50 ms of 2 ms samples (both ends)
+    w = h.window(0.02, end_t=t[200])
+    assert w[-1, 0] == t[200] and len(w) == 11
     # A new motion process starts its clock again: the history starts again.
     h.append(_records(np.array([0.0, 0.002]), np.array([1.0, 1.0])))
     assert len(h) == 2 and h.data[0, COLUMNS.index("act_q1_deg")] == 1.0
@@ -79,6 +81,9 @@ def test_plots_follow_pause_and_export(hmi, tmp_path):
     move_auto(hmi, (25.0, 0.0, 0.0, 0.0, 20.0, 0.0))
     assert plots.history.total > total
     assert plots.redraw_count == count
+    _, y_frozen = plots.pos_curves[0].getData()
+    assert abs(y_frozen[-1] - 20.0) < 0.05
+    plots.window_box.setCurrentIndex(0)               # another window: still the paused moment
     _, y_frozen = plots.pos_curves[0].getData()
     assert abs(y_frozen[-1] - 20.0) < 0.05
     hmi.qtbot.mouseClick(plots.pause_button, Qt.MouseButton.LeftButton)

@@ -223,3 +223,25 @@ def test_move_to_point_is_hold_to_run_in_manual(hmi):
         _hold_until(hmi, move, _at(points["Pick"]), 60, "the robot at Pick")
     finally:
         hmi.qtbot.mouseRelease(move, Qt.MouseButton.LeftButton)
+
+
+def test_a_long_program_is_read_off_the_gui_thread_and_edited(hmi):
+    n = 60
+    lines = [f"Point Q{i} = (1200, {i}, 1000, 0, 90, 0);  // a station of the long line"
+             for i in range(n)]
+    lines += [f"MoveJ Q{i % n}, 30;" for i in range(120)]
+    (hmi.programs / "long.txt").write_text("\n".join(lines) + "\n", encoding="utf-8")
+    doc = _open(hmi, "long.txt")
+    assert len(doc.text()) > 6000                     # read in a pool thread
+    page = hmi.page("teach")
+    hmi.wait(lambda: len(page.points) == n, 20, "all points in the table")
+    assert page.table.rowCount() == n
+    assert page.table.item(0, pt.CONFIG_COL).text() == "(pose only)"
+    # A pose-only point stays one; a reachable pose edit is taken, an unreachable one not.
+    r = _row(page, "Q7")
+    assert page.edit_cell(r, pt.POSE_COLS.start + 2, "1010") == ""
+    assert "Point Q7 = (1200, 7, 1010, 0, 90, 0);" in doc.text()
+    assert "unreachable" in page.edit_cell(r, pt.POSE_COLS.start, "9000")
+    assert page.rename_point("Q59", "Last") == ""
+    hmi.wait(lambda: page.points and page.points[-1].name == "Last", 20, "the table follows")
+    assert "MoveJ Last, 30;" in doc.text()

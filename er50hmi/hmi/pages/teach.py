@@ -53,6 +53,9 @@ from er50hmi.program.teach import TeachError, TeachPoint
 # hidden; visible, the table follows the text this long after the last change.
 RELOAD_DELAY_MS = 150
 MOTIONS = ("MoveJ", "MoveL", "MoveC")
+# Up to this size a program is read for the table at once (a few ms); longer ones in a
+# pool thread (a 15 kB program with 100 points takes about 0.2 s, 300 kB several s).
+SYNC_PARSE_CHARS = 6000
 
 
 class TeachPage(Page):
@@ -67,6 +70,7 @@ class TeachPage(Page):
         self._move_target: tuple[float, ...] | None = None
         self._after_abort: tuple[int, c.Command] | None = None
         self._config_cache: dict[tuple[float, ...], str] = {}
+        self._reload_gen = 0
         robot = ctx.robot
 
         self.stack = QStackedWidget()
@@ -325,16 +329,46 @@ class TeachPage(Page):
         (doc.qdoc.undo if undo else doc.qdoc.redo)()
         self.reload()
 
-    def reload(self) -> None:
-        """Rebuild the table from the document's text (keeps the selected points)."""
+    def reload(self, select: list[str] | None = None) -> None:
+        """Rebuild the table from the document's text, keeping the selected points (or
+        selecting ``select``). A long program is read in a pool thread (parsing it takes
+        longer than a GUI tick may), a short one at once."""
         self._reload_timer.stop()
         self._dirty = False
         doc = self.document
-        selected = self.selected_names()
-        self.points = teach.list_points(doc.text()) if doc is not None else []
+        want = select if select is not None else self.selected_names()
+        text = doc.text() if doc is not None else ""
+        self._reload_gen += 1
+        if len(text) <= SYNC_PARSE_CHARS:
+            points = teach.list_points(text) if text else []
+            self._show_points(points, self._missing_configs(points), want)
+            return
+        gen = self._reload_gen
+        robot = self.ctx.robot
+        known = set(self._config_cache)
+
+        def work() -> tuple[list[TeachPoint], dict[tuple[float, ...], str]]:
+            points = teach.list_points(text)
+            return points, _configs(robot, points, known)
+
+        def done(out: tuple[list[TeachPoint], dict[tuple[float, ...], str]]) -> None:
+            if gen == self._reload_gen and self.document is doc:
+                self._show_points(out[0], out[1], want)
+
+        self.ctx.controller.run_in_background(work, done)
+
+    def _missing_configs(self, points: list[TeachPoint]) -> dict[tuple[float, ...], str]:
+        return _configs(self.ctx.robot, points, set(self._config_cache))
+
+    def _show_points(self, points: list[TeachPoint], configs: dict[tuple[float, ...], str],
+                     select: list[str]) -> None:
+        if len(self._config_cache) > 5000:
+            self._config_cache.clear()
+        self._config_cache.update(configs)
+        self.points = points
         self._fill_table()
-        if selected:
-            self.select_points(selected)
+        if select:
+            self.select_points(select)
         self._update_program_label()
         self._refresh_controls(self.ctx.controller.status)
 
@@ -373,10 +407,7 @@ class TeachPage(Page):
         q = tuple(p.joints)
         text = self._config_cache.get(q)
         if text is None:
-            flags = pt.config_flags(self.ctx.robot, q)
-            text = " ".join(flags) if flags else "?"
-            if len(self._config_cache) > 2000:
-                self._config_cache.clear()
+            text = _configs(self.ctx.robot, [p], set()).get(q, "?")
             self._config_cache[q] = text
         return text
 
@@ -438,13 +469,13 @@ class TeachPage(Page):
         return value if ok else None
 
     # ---- edits -----------------------------------------------------------------------
-    def _apply(self, new_text: str, message: str) -> str:
+    def _apply(self, new_text: str, message: str, select: list[str] | None = None) -> str:
         """Put the edited text into the document (one undo step); "" or why not (the
         program runs and is locked)."""
         doc = self.document
         assert doc is not None
         why = doc.set_text(new_text) or ""
-        self.reload()
+        self.reload(select=None if why else select)
         if why:
             self.set_message(self.tr("Not changed: {0}").format(reason_text(why)), error=True)
         else:
@@ -498,10 +529,8 @@ class TeachPage(Page):
         except TeachError as exc:
             self.set_message(self.tr("Not recorded: {0}").format(str(exc)), error=True)
             return str(exc)
-        why = self._apply(new, self.tr("Recorded {0} (tool {1})").format(name, st.tool))
-        if not why:
-            self.select_points([name])
-        return why
+        return self._apply(new, self.tr("Recorded {0} (tool {1})").format(name, st.tool),
+                           select=[name])
 
     def delete_selected(self) -> str:
         """Delete the selected points; refused (nothing deleted) while one is used."""
@@ -536,10 +565,8 @@ class TeachPage(Page):
             self.set_message(self.tr("Not renamed: {0}").format(str(exc)), error=True)
             self.reload()
             return str(exc)
-        why = self._apply(text, self.tr("Renamed {0} to {1}").format(old, new.strip()))
-        if not why:
-            self.select_points([new.strip()])
-        return why
+        return self._apply(text, self.tr("Renamed {0} to {1}").format(old, new.strip()),
+                           select=[new.strip()])
 
     def _item_changed(self, item: QTableWidgetItem) -> None:
         if self._building:
@@ -708,6 +735,21 @@ class TeachPage(Page):
                          self.tr("MoveJ to the selected point's joints") + (
                              self.tr(" (hold to move; release stops)") if manual else ""))
         self.save.setEnabled(self.document is not None)
+
+
+def _configs(robot: Any, points: list[TeachPoint], known: set[tuple[float, ...]]
+             ) -> dict[tuple[float, ...], str]:
+    """The configuration flags of the points' joints not in ``known`` (pool-thread safe)."""
+    out: dict[tuple[float, ...], str] = {}
+    for p in points:
+        if p.joints is None:
+            continue
+        q = tuple(p.joints)
+        if q in known or q in out:
+            continue
+        flags = pt.config_flags(robot, q)
+        out[q] = " ".join(flags) if flags else "?"
+    return out
 
 
 def _num(v: float, decimals: int) -> str:

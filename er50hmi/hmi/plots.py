@@ -4,10 +4,10 @@ Owns :class:`SampleHistory` (a preallocated ring of the last minute of
 samples, no Qt: every record of ``CellController.samples_arrived`` is kept,
 the joint velocities differentiated from the actual joints as they arrive) and
 :class:`PlotsPanel` (the plots dock: four pyqtgraph plots over the last
-10-60 s, redrawn by their own timer at :data:`REDRAW_HZ` and only when new
-samples came, peak-decimated to the pixels they have (:func:`peak_decimate`,
-all columns in one numpy pass; a window that stays flat is not redrawn); pause;
-export of what is
+10-60 s, redrawn by their own timer at :data:`REDRAW_HZ`, only when new samples
+came and within :data:`GUI_SHARE` of the GUI thread, peak-decimated to the
+pixels they have (:func:`peak_decimate`, all columns in one numpy pass; a
+window that stays flat is not redrawn); pause; export of what is
 shown to CSV and PNG). Exports are built and written in a pool thread
 (``CellController.run_in_background``) and saved atomically (temp file, fsync,
 ``os.replace``); the file dialogs are :meth:`PlotsPanel.choose_csv_path` and
@@ -48,6 +48,9 @@ DEFAULT_WINDOW_S = 20
 HISTORY_S = 61.0
 JOINT_COLORS = ("#e6194b", "#3cb44b", "#4363d8", "#f58231", "#911eb4", "#00a3a3")
 REDRAW_HISTORY = 300
+# At most this share of the GUI thread goes to the plots (redraw and paint): when
+# they get dear (a starved CPU) they slow down before the controller's timer does.
+GUI_SHARE = 0.3
 
 # Columns of the history (and of the CSV, in this order).
 COLUMNS: tuple[str, ...] = (
@@ -239,7 +242,7 @@ class PlotsPanel(QWidget):
             b.setStyleSheet("QPushButton { padding: 2px 10px; font-size: 10pt; }")
         lay.addLayout(bar)
 
-        self.glw = pg.GraphicsLayoutWidget()
+        self.glw = _TimedLayout()
         self.glw.setBackground("w")
         self.glw.ci.setContentsMargins(2, 2, 2, 2)
         lay.addWidget(self.glw, 1)
@@ -333,6 +336,9 @@ class PlotsPanel(QWidget):
     def _redraw_tick(self) -> None:
         if not self._dirty or self.paused or not self.isVisible():
             return
+        if self.redraw_times and (time.monotonic() - self.redraw_times[-1]
+                                  < self.glw.cost_s / GUI_SHARE):
+            return
         d = self.history.data
         flat = len(d) > 0 and self.history.last_change_t < d[-1, _T] - self.window_s
         if flat and self._drawn_flat:
@@ -351,6 +357,7 @@ class PlotsPanel(QWidget):
             for c in (*self.pos_curves, *self.vel_curves, self.speed_curve, *self.ferr_curves):
                 c.setData(np.zeros(0), np.zeros(0))
             return
+        t0 = time.perf_counter()
         x = rows[:, _T] - rows[-1, _T]
         for i in range(6):
             self.pos_curves[i].setData(x, rows[:, _ACT + i])
@@ -365,6 +372,7 @@ class PlotsPanel(QWidget):
             finite = block[np.isfinite(block)]
             if len(finite):
                 _fit_y(plot, float(finite.min()), float(finite.max()), floor)
+        self.glw.add_cost(time.perf_counter() - t0)
         self.redraw_times.append(time.monotonic())
         self.redraw_count += 1
 
@@ -445,6 +453,25 @@ class PlotsPanel(QWidget):
         for p, title in zip(self.plot_items, titles, strict=True):
             p.setTitle(title, color="#222", size="9pt")
             p.setLabel("bottom", self.tr("t (s)"))
+
+
+class _TimedLayout(pg.GraphicsLayoutWidget):  # type: ignore[misc]
+    """The plots' view, keeping what a redraw costs (setting the data + painting)."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.cost_s = 0.0          # EMA of one redraw's GUI-thread time
+        self._pending = 0.0
+
+    def add_cost(self, seconds: float) -> None:
+        self._pending += seconds
+
+    def paintEvent(self, ev: Any) -> None:
+        t0 = time.perf_counter()
+        super().paintEvent(ev)
+        cost = self._pending + time.perf_counter() - t0
+        self._pending = 0.0
+        self.cost_s += 0.2 * (cost - self.cost_s)
 
 
 def y_range(current: tuple[float, float], lo: float, hi: float, min_span: float

@@ -6,7 +6,8 @@ GL view) and :class:`GLWindow`, the pyqtgraph scene in a native
 this project, a ``GLViewWidget`` (``QOpenGLWidget``) held the GUI timer to
 25-32 Hz; the native window, GL antialiasing off, repainting only when
 something changed and at most :data:`MAX_FPS` times a second (every update
-request is coalesced by one timer) keeps it at 60 Hz.
+request is coalesced by one timer, and frames take at most :data:`GUI_SHARE`
+of the GUI thread) keeps it at 60 Hz.
 
 The robot's body comes from :mod:`er50hmi.hmi.robotmesh` (from the DH model);
 each link mesh takes the link's frame of the ACTUAL joints at the status rate.
@@ -61,6 +62,10 @@ from er50hmi.motion.samples import SAMPLE_DTYPE
 MAX_FPS = 30.0
 # Frame interval, rounded up so the rate never exceeds MAX_FPS.
 _MIN_FRAME_MS = math.ceil(1000.0 / MAX_FPS)
+# At most this share of the GUI thread goes to 3D frames: when frames get dear
+# (a starved CPU), the view slows down before the controller's 60 Hz timer does
+# (that timer carries the heartbeat and the hold-to-run lease).
+GUI_SHARE = 0.5
 TRACE_POINTS = 5_000
 TRACE_STEP_MM = 2.0
 BACKGROUND = (40, 46, 56)
@@ -116,6 +121,7 @@ class GLWindow(GLViewMixin, QOpenGLWindow):  # type: ignore[misc]
         self.setFormat(fmt)
         self.frame_times: deque[float] = deque(maxlen=FRAME_HISTORY)
         self.paint_count = 0
+        self.frame_cost_ms = 0.0     # a frame's time in the GUI thread (paint + swap), EMA
         self._since = QElapsedTimer()
         self._pending = QTimer(self)
         self._pending.setSingleShot(True)
@@ -137,7 +143,8 @@ class GLWindow(GLViewMixin, QOpenGLWindow):  # type: ignore[misc]
             return
         wait = 0
         if self._since.isValid():
-            wait = max(0, _MIN_FRAME_MS - int(self._since.elapsed()))
+            interval = max(_MIN_FRAME_MS, self.frame_cost_ms / GUI_SHARE)
+            wait = max(0, math.ceil(interval - self._since.elapsed()))
         pending.start(wait)
 
     def _flush(self) -> None:
@@ -147,7 +154,10 @@ class GLWindow(GLViewMixin, QOpenGLWindow):  # type: ignore[misc]
         # dirty and paints nothing.
         QOpenGLWindow.update(self)
         if self.isExposed():
+            t0 = time.perf_counter()
             QCoreApplication.sendEvent(self, QEvent(QEvent.Type.UpdateRequest))
+            cost = (time.perf_counter() - t0) * 1000.0
+            self.frame_cost_ms += 0.2 * (cost - self.frame_cost_ms)
 
     def paintGL(self) -> None:
         self._since.start()

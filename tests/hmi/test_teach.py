@@ -8,6 +8,7 @@ import numpy as np
 from PySide6.QtCore import Qt
 
 from er50hmi.hmi import pointtable as pt
+from er50hmi.motion.commands import OperatingMode
 from er50hmi.motion.status import PauseReason
 from er50hmi.program import teach
 from er50hmi.program.files import ProgramStore
@@ -223,6 +224,13 @@ def test_move_to_point_is_hold_to_run_in_manual(hmi):
         _hold_until(hmi, move, _at(points["Pick"]), 60, "the robot at Pick")
     finally:
         hmi.qtbot.mouseRelease(move, Qt.MouseButton.LeftButton)
+
+    # AUTOMATIC: a click, and the robot goes all the way.
+    hmi.set_mode(OperatingMode.AUTOMATIC)
+    page.select_points(["AbovePick"])
+    hmi.wait(lambda: move.isEnabled() and "hold" not in move.text(), 5, "Move to point")
+    hmi.qtbot.mouseClick(move, Qt.MouseButton.LeftButton)
+    hmi.wait_status(_at(points["AbovePick"]), 60, "the robot at AbovePick")
 
 
 def test_a_long_program_is_read_off_the_gui_thread_and_edited(hmi):

@@ -56,6 +56,7 @@ MOTIONS = ("MoveJ", "MoveL", "MoveC")
 # Up to this size a program is read for the table at once (a few ms); longer ones in a
 # pool thread (a 15 kB program with 100 points takes about 0.2 s, 300 kB several s).
 SYNC_PARSE_CHARS = 6000
+Config = tuple[str, str, str] | None
 
 
 class TeachPage(Page):
@@ -69,7 +70,7 @@ class TeachPage(Page):
         self._building = False
         self._move_target: tuple[float, ...] | None = None
         self._after_abort: tuple[int, c.Command] | None = None
-        self._config_cache: dict[tuple[float, ...], str] = {}
+        self._config_cache: dict[tuple[float, ...], tuple[str, str, str] | None] = {}
         self._reload_gen = 0
         robot = ctx.robot
 
@@ -347,20 +348,20 @@ class TeachPage(Page):
         robot = self.ctx.robot
         known = set(self._config_cache)
 
-        def work() -> tuple[list[TeachPoint], dict[tuple[float, ...], str]]:
+        def work() -> tuple[list[TeachPoint], dict[tuple[float, ...], Config]]:
             points = teach.list_points(text)
             return points, _configs(robot, points, known)
 
-        def done(out: tuple[list[TeachPoint], dict[tuple[float, ...], str]]) -> None:
+        def done(out: tuple[list[TeachPoint], dict[tuple[float, ...], Config]]) -> None:
             if gen == self._reload_gen and self.document is doc:
                 self._show_points(out[0], out[1], want)
 
         self.ctx.controller.run_in_background(work, done)
 
-    def _missing_configs(self, points: list[TeachPoint]) -> dict[tuple[float, ...], str]:
+    def _missing_configs(self, points: list[TeachPoint]) -> dict[tuple[float, ...], Config]:
         return _configs(self.ctx.robot, points, set(self._config_cache))
 
-    def _show_points(self, points: list[TeachPoint], configs: dict[tuple[float, ...], str],
+    def _show_points(self, points: list[TeachPoint], configs: dict[tuple[float, ...], Config],
                      select: list[str]) -> None:
         if len(self._config_cache) > 5000:
             self._config_cache.clear()
@@ -405,11 +406,14 @@ class TeachPage(Page):
         if p.joints is None:
             return self.tr("(pose only)")
         q = tuple(p.joints)
-        text = self._config_cache.get(q)
-        if text is None:
-            text = _configs(self.ctx.robot, [p], set()).get(q, "?")
-            self._config_cache[q] = text
-        return text
+        if q not in self._config_cache:
+            self._config_cache.update(_configs(self.ctx.robot, [p], set()))
+        flags = self._config_cache.get(q)
+        if flags is None:
+            return "?"
+        words = {"front": self.tr("front"), "rear": self.tr("rear"), "up": self.tr("up"),
+                 "down": self.tr("down"), "noflip": self.tr("noflip"), "flip": self.tr("flip")}
+        return " ".join(words.get(f, f) for f in flags)
 
     def _show_columns(self, which: int) -> None:
         """Pose (0), joints (1) or both (2): both do not fit beside the 3D view."""
@@ -674,12 +678,25 @@ class TeachPage(Page):
 
     def _update_preview(self) -> None:
         self._motion_speeds[self.motion.currentText()] = float(self.line_speed.value())
+        n = len(self.selected_names())
+        hint = ""
+        if n == 0:
+            hint = self.tr("select one or more points in the table")
+        elif self.motion.currentText() == "MoveC" and n not in (2, 3):
+            hint = self.tr("MoveC needs 2 points (via, end) or 3 (start, via, end); {0} "
+                           "selected").format(n)
         try:
-            text = self.lines_text()
+            text = self.lines_text() if not hint else ""
         except TeachError as exc:
-            self.line_preview.setText(exc.args[0] if exc.args else "")
+            hint = str(exc)
+        if self.line_preview.property("readout") != (not hint):
+            self.line_preview.setProperty("readout", not hint)   # the line monospaced
+            self.line_preview.style().unpolish(self.line_preview)
+            self.line_preview.style().polish(self.line_preview)
+        if hint:
+            self.line_preview.setText(hint)
             self.insert_line.setEnabled(False)
-            self.insert_line.setToolTip(reason_text(str(exc)))
+            self.insert_line.setToolTip(hint)
             return
         first = text.split("\n")
         self.line_preview.setText(first[0] + (f"  (+{len(first) - 1})" if len(first) > 1
@@ -738,17 +755,15 @@ class TeachPage(Page):
 
 
 def _configs(robot: Any, points: list[TeachPoint], known: set[tuple[float, ...]]
-             ) -> dict[tuple[float, ...], str]:
+             ) -> dict[tuple[float, ...], Config]:
     """The configuration flags of the points' joints not in ``known`` (pool-thread safe)."""
-    out: dict[tuple[float, ...], str] = {}
+    out: dict[tuple[float, ...], Config] = {}
     for p in points:
         if p.joints is None:
             continue
         q = tuple(p.joints)
-        if q in known or q in out:
-            continue
-        flags = pt.config_flags(robot, q)
-        out[q] = " ".join(flags) if flags else "?"
+        if q not in known and q not in out:
+            out[q] = pt.config_flags(robot, q)
     return out
 
 

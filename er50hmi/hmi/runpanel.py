@@ -94,7 +94,7 @@ class ProgramRunner(QObject):
             where = f" (line {first.line}: {first.message})" if first else ""
             return Verdict(False, f"the program has errors: fix them first{where}")
         ex = self.executor
-        if (ex is not None and self.document is doc and self.source == source
+        if (ex is not None and self.document is doc and self.source is source
                 and ex.cell is cell):
             return guards.OK
         if ex is not None and ex.state in ACTIVE_STATES:

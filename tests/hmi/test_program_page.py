@@ -76,7 +76,7 @@ def _run_program(hmi: Any) -> str:
     side = (pose[0], pose[1] + 60.0, pose[2], *pose[3:])
     return (f"MoveJ joints ({_fmt(START_Q)}), 40;\n"       # 1
             "Wait 0.2;\n"                                   # 2
-            f"MoveL ({_fmt(side)}), 150;\n"                 # 3
+            f"MoveL ({_fmt(side)}), 80;\n"                  # 3
             "Wait 0.2;\n"                                   # 4
             f"MoveJ joints ({_fmt((25.0, *START_Q[1:]))}), 20;\n")   # 5: a second or two
 
@@ -167,16 +167,19 @@ def test_run_pause_resume_step_breakpoint_and_run_from_in_automatic(hmi) -> None
     ed, panel = tab.editor, page.panel
     assert panel.run.text() == "Run"                     # a click in AUTOMATIC
     # a full run: the running line and the status advance, then it finishes
-    lines: list[int] = []
-    page.runner.status_changed.connect(
-        lambda st: st is not None and st.state is RunState.RUNNING and lines.append(st.line))
+    lines: list[int] = []     # each statement as it starts (the executor's on_step)
+    page.runner.stepped.connect(lambda _i, line: lines.append(line))
     shown: list[int] = []     # what the editor highlighted, in order
     highlight = ed.set_running_line
     ed.set_running_line = lambda line, *a, **k: (shown.append(line), highlight(line, *a, **k))
     _click(hmi, panel.run)
     hmi.wait(lambda: _state(page) is RunState.IDLE and lines, 30, "the end of the run")
-    assert lines[0] == 1 and {1, 2, 3, 4, 5} == set(lines) and lines == sorted(lines)
-    assert [n for n in dict.fromkeys(shown) if n] == [1, 2, 3, 4, 5] and shown[-1] == 0
+    assert lines == [1, 2, 3, 4, 5]
+    # the highlight follows the status as the GUI sees it (a 0.2 s Wait may pass unseen
+    # on a loaded machine): in order, the motions included, cleared at the end
+    highlighted = [n for n in dict.fromkeys(shown) if n]
+    assert highlighted == sorted(highlighted) and {1, 3, 5} <= set(highlighted)
+    assert shown[-1] == 0
     ed.set_running_line = highlight
     assert page.runner.last.message == "program finished"
     assert ed.running_line == 0 and not tab.doc.lock_reason

@@ -127,6 +127,7 @@ class _Tab(QWidget):
         doc.cursor_provider = self.editor.textCursor
         self.result: CompileResult | None = None
         self.source: str | None = None      # the text ``result`` was compiled from
+        self.revision = -1                   # qdoc.revision() of that text
         self.path: np.ndarray | None = None  # the whole program's preview
         self.compiling = False
         self.again = False                   # edited while compiling: compile once more
@@ -136,7 +137,8 @@ class _Tab(QWidget):
     @property
     def current(self) -> bool:
         """The last compile is of the text as it is now."""
-        return self.result is not None and self.source == self.doc.text()
+        # The revision, not the text: this is asked at 10 Hz, a text compare costs O(size).
+        return self.result is not None and self.revision == self.doc.qdoc.revision()
 
 
 class ProgramPage(Page):
@@ -797,7 +799,7 @@ class ProgramPage(Page):
 
     def _recompile_all(self) -> None:
         for tab in self.tab_list():
-            tab.source = None
+            tab.source, tab.revision = None, -1
             self.compile_tab(tab)
 
     def compile_current(self, explicit: bool = False) -> None:
@@ -817,6 +819,7 @@ class ProgramPage(Page):
         if tab.current and not explicit:
             return
         source = tab.doc.text()
+        revision = tab.doc.qdoc.revision()
         name = tab.doc.name
         robot, tools = self.ctx.robot, self._tools()
         start = tuple(self.ctx.controller.status.cmd_joints_deg)
@@ -834,7 +837,7 @@ class ProgramPage(Page):
             return res, path
 
         def done(out: tuple[CompileResult, np.ndarray | None]) -> None:
-            self._compiled(tab, source, out[0], out[1], explicit)
+            self._compiled(tab, source, revision, out[0], out[1], explicit)
 
         def failed(exc: BaseException) -> None:
             tab.compiling = False
@@ -842,13 +845,14 @@ class ProgramPage(Page):
 
         self.ctx.controller.run_in_background(work, done, failed)
 
-    def _compiled(self, tab: _Tab, source: str, res: CompileResult,
+    def _compiled(self, tab: _Tab, source: str, revision: int, res: CompileResult,
                   path: np.ndarray | None, explicit: bool) -> None:
         tab.compiling = False
         if tab not in self.tab_list():
             return
-        if tab.doc.text() == source:
-            tab.result, tab.source, tab.path = res, source, path
+        same = tab.doc.qdoc.revision() == revision
+        if same:
+            tab.result, tab.source, tab.path, tab.revision = res, source, path, revision
             tab.editor.set_diagnostics(res.diagnostics)
             prog = res.program
             tab.editor.set_statement_lines({s.line for s in prog.steps} if prog else None)
@@ -858,7 +862,7 @@ class ProgramPage(Page):
                 self._emit_preview()
                 if explicit:
                     self._say(self._summary(res))
-        if tab.again or tab.doc.text() != source:
+        if tab.again or not same:
             again_explicit, tab.explicit = tab.explicit, False
             self.compile_tab(tab, explicit=again_explicit)
         self._try_pending()
@@ -1123,7 +1127,7 @@ class ProgramPage(Page):
                                   f"{e.message})")
         runner = self.runner
         if (runner.document is tab.doc and runner.executor is not None
-                and runner.source == tab.doc.text()):
+                and tab.current and runner.source is tab.source):
             return runner.verdict(action, line, for_button=True)
         # No executor for this text yet: the press compiles (if needed) and makes one.
         if action == "resume":

@@ -246,9 +246,11 @@ class ToolCalibrationPanel(QWidget):
         elif res.ok and res.tcp_offset_mm is not None:
             self._say(self.tr(
                 "TCP in the flange frame: x y z = {0} mm (tip at {1} mm in the base frame); "
-                "largest residual {2:.3f} mm, rms {3:.3f} mm.").format(
+                "largest residual {2:.3f} mm, rms {3:.3f} mm; orientations up to {4:.0f}° "
+                "apart, {5:.0f}° in the weakest direction.").format(
                 _fmt(res.tcp_offset_mm), _fmt(res.tip_base_mm or ()),
-                res.max_residual_mm or 0.0, res.rms_residual_mm or 0.0), False)
+                res.max_residual_mm or 0.0, res.rms_residual_mm or 0.0,
+                res.max_pair_angle_deg or 0.0, res.spread_deg or 0.0), False)
         else:
             self._say(self.tr("Refused: {0}").format(reason_text(res.reason)), True)
         self.refresh(self.ctx.controller.status)

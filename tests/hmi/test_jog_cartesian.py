@@ -50,7 +50,8 @@ def test_warning_way_out_x_in_base_step_and_tool_frame(hmi):
     hmi.wait(page.warning.isVisible, 3, "the singularity warning")
     assert page.warning.property("warning") == "true"
     assert "J5" in page.warning.text() and "joint jog" in page.warning.text()
-    assert not plus_x.isEnabled() and "singular" in plus_x.toolTip()
+    hmi.wait(lambda: "singular" in plus_x.toolTip(), 2, "X+ refused for the singularity")
+    assert not plus_x.isEnabled()
     assert page.to_joint.isVisible()
     hmi.qtbot.mouseClick(page.to_joint, LEFT)
     assert hmi.window.current_page.key == "jog-joint"

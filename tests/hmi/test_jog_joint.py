@@ -242,7 +242,9 @@ def test_automatic_lock_limit_refusal_and_keyboard_jog(hmi):
     page = hmi.page("jog-joint")
     hmi.set_mode(OperatingMode.AUTOMATIC)
     hmi.power_on()
-    hmi.wait(lambda: page.lock.isVisible(), 3, "the lock line")
+    # Powered, the only reason left is the mode (the page redraws within 33 ms).
+    hmi.wait(lambda: page.lock.isVisible() and "MANUAL" in page.lock.text(), 3,
+             "the lock line naming the mode")
     assert "AUTOMATIC" in page.lock.text()
     for b in page.buttons.values():
         assert not b.isEnabled()

@@ -53,7 +53,7 @@ from PySide6.QtGui import (
     QWheelEvent,
 )
 from PySide6.QtOpenGL import QOpenGLFramebufferObject, QOpenGLPaintDevice, QOpenGLWindow
-from PySide6.QtWidgets import QHBoxLayout, QPushButton, QVBoxLayout, QWidget
+from PySide6.QtWidgets import QHBoxLayout, QLabel, QPushButton, QVBoxLayout, QWidget
 
 from er50hmi.hmi import robotmesh
 from er50hmi.hmi.context import AppContext
@@ -297,6 +297,13 @@ class RobotView(QWidget):
             self.preset_buttons[key] = b
             bar.addWidget(b)
         bar.addStretch(1)
+        # Says when the pose shown is not live (no controller): the last one known.
+        self.live_label = QLabel()
+        self.live_label.setStyleSheet("QLabel { color: #8a5a00; background: #fff1c2; "
+                                      "border: 1px solid #d99a00; border-radius: 3px; "
+                                      "padding: 1px 6px; font-size: 10pt; }")
+        self.live_label.setVisible(False)
+        bar.addWidget(self.live_label)
         self.trace_button = QPushButton()
         self.trace_button.setCheckable(True)
         self.trace_button.setChecked(True)
@@ -333,6 +340,7 @@ class RobotView(QWidget):
         ctl.status_changed.connect(self._on_status)
         ctl.samples_arrived.connect(self._on_samples)
         ctx.hub.preview_path.connect(self.set_preview)
+        ctl.connection_changed.connect(lambda _c: self._show_live())
         self.retranslate()
         self._on_status(ctl.status)
         self.set_preset("iso")
@@ -584,7 +592,16 @@ class RobotView(QWidget):
         img = self.glwin.grab_frame()
         return None if img.isNull() else img
 
+    def _show_live(self) -> None:
+        ctl = self.ctx.controller
+        self.live_label.setVisible(not ctl.connected)
+        self.live_label.setText(self.tr("Not live: last known pose"))
+        self.live_label.setToolTip(self.tr("The controller is not connected ({0}); the "
+                                           "robot is drawn where it was last reported")
+                                   .format(str(ctl.connection)))
+
     def retranslate(self) -> None:
+        self._show_live()
         self.fit_button.setText(self.tr("Fit"))
         self.fit_button.setToolTip(self.tr("Show the whole robot, path and trace "
                                            "(or double-click the view)"))

@@ -80,6 +80,7 @@ def test_view_draws_follows_the_joints_trace_preview_and_mouse(hmi):
     view = hmi.window.view3d
     robot = hmi.ctx.robot
     hmi.wait(lambda: view.glwin.paint_count > 0, 10, "the first 3D frame")
+    assert view.live_label.isHidden()         # connected: the pose shown is live
 
     # Every page's screenshot is not blank, and the 3D view in it is not black.
     for key in hmi.window.pages:

@@ -46,6 +46,8 @@ REDRAW_HZ = 12.0
 WINDOWS_S = (10, 20, 30, 60)
 DEFAULT_WINDOW_S = 20
 HISTORY_S = 61.0
+# A fast cycle keeps less than HISTORY_S rather than hundreds of MB (2 ms: 30,500 rows).
+MAX_ROWS = 125_000
 JOINT_COLORS = ("#e6194b", "#3cb44b", "#4363d8", "#f58231", "#911eb4", "#00a3a3")
 REDRAW_HISTORY = 300
 # At most this share of the GUI thread goes to the plots (redraw and paint): when
@@ -195,7 +197,7 @@ class PlotsPanel(QWidget):
         self.ctx = ctx
         self.setObjectName("plotsPanel")
         period = float(getattr(getattr(ctx.plan, "choice", None), "period_s", 0.002) or 0.002)
-        self.history = SampleHistory(math.ceil(HISTORY_S / max(period, 1e-4)))
+        self.history = SampleHistory(min(MAX_ROWS, math.ceil(HISTORY_S / max(period, 1e-4))))
         self.paused = False
         self._frozen: np.ndarray | None = None
         self._dirty = False

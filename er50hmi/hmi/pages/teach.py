@@ -135,7 +135,8 @@ class TeachPage(Page):
         hh.setStretchLastSection(True)
         fm = self.table.fontMetrics()
         number_w = fm.horizontalAdvance("-12345.678") + 18
-        self.table.setColumnWidth(pt.NAME_COL, fm.horizontalAdvance("AbovePlace") + 18)
+        self._name_min_w = fm.horizontalAdvance("Name__P00") + 18
+        self.table.setColumnWidth(pt.NAME_COL, self._name_min_w)
         for col in (*pt.POSE_COLS, *pt.JOINT_COLS):
             self.table.setColumnWidth(col, number_w)
         self.table.setColumnWidth(pt.TOOL_COL, fm.horizontalAdvance("gripper") + 24)
@@ -399,6 +400,11 @@ class TeachPage(Page):
                 vh = t.verticalHeaderItem(r) or QTableWidgetItem()
                 vh.setText(self.tr("line {0}").format(p.line))
                 t.setVerticalHeaderItem(r, vh)
+            # Names are what the operator reads first: never elided (long tables are
+            # measured on the rows Qt samples, so this stays cheap).
+            t.resizeColumnToContents(pt.NAME_COL)
+            if t.columnWidth(pt.NAME_COL) < self._name_min_w:
+                t.setColumnWidth(pt.NAME_COL, self._name_min_w)
         finally:
             self._building = False
 

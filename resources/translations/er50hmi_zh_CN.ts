@@ -79,8 +79,8 @@
             <translation>按键已松开</translation>
         </message>
         <message>
-            <source>the window lost focus</source>
-            <translation>窗口失去焦点</translation>
+            <source>focus left the page (other window, dialog, page change)</source>
+            <translation>焦点离开了本页（其他窗口、对话框或切换页面）</translation>
         </message>
         <message>
             <source>the page was left</source>
@@ -433,12 +433,32 @@
             <translation>当前：工具 {0}，坐标系 {1}</translation>
         </message>
         <message>
+            <source>a change is being saved</source>
+            <translation>正在保存更改</translation>
+        </message>
+        <message>
             <source>Save in the cell folder and apply to the controller</source>
             <translation>保存到工作站文件夹并应用到控制器</translation>
         </message>
         <message>
+            <source>select one in the table first</source>
+            <translation>请先在表格中选择一项</translation>
+        </message>
+        <message>
+            <source>the robot file's tool cannot be deleted</source>
+            <translation>不能删除机器人文件中的工具</translation>
+        </message>
+        <message>
             <source>Delete from the cell folder and the controller</source>
             <translation>从工作站文件夹和控制器中删除</translation>
+        </message>
+        <message>
+            <source>{0} is the active tool</source>
+            <translation>{0} 是当前工具</translation>
+        </message>
+        <message>
+            <source>{0} is the active frame</source>
+            <translation>{0} 是当前坐标系</translation>
         </message>
         <message>
             <source>Make it the active tool (saved)</source>
@@ -447,6 +467,10 @@
         <message>
             <source>Make it the active frame (saved)</source>
             <translation>设为当前坐标系（保存）</translation>
+        </message>
+        <message>
+            <source>tool {0} is the robot file's tool: change it in the robot file</source>
+            <translation>工具 {0} 来自机器人文件：请在机器人文件中修改</translation>
         </message>
         <message>
             <source>Not saved: {0}</source>
@@ -710,8 +734,8 @@
             <translation>按键已松开</translation>
         </message>
         <message>
-            <source>the window lost focus</source>
-            <translation>窗口失去焦点</translation>
+            <source>focus left the page (other window, dialog, page change)</source>
+            <translation>焦点离开了本页（其他窗口、对话框或切换页面）</translation>
         </message>
         <message>
             <source>the page was left</source>
@@ -1211,6 +1235,10 @@ Replace it?</source>
             <translation>{0} {1}：停止后才能编辑</translation>
         </message>
         <message>
+            <source>The hold-to-run lease lapsed while the button was held (the HMI did not answer in time): release it and press again to continue</source>
+            <translation>按住按钮期间按住运行授权已失效（HMI 未及时响应）：请松开后再次按下以继续</translation>
+        </message>
+        <message>
             <source>{0} (statement {1} of {2}, {3} executed)</source>
             <translation>{0}（第 {1} / {2} 条语句，已执行 {3} 条）</translation>
         </message>
@@ -1257,6 +1285,14 @@ Replace it?</source>
     </context>
     <context>
         <name>RobotView</name>
+        <message>
+            <source>Not live: last known pose</source>
+            <translation>非实时：最后已知位姿</translation>
+        </message>
+        <message>
+            <source>The controller is not connected ({0}); the robot is drawn where it was last reported</source>
+            <translation>控制器未连接（{0}）；机器人显示在最后报告的位置</translation>
+        </message>
         <message>
             <source>Fit</source>
             <translation>适应窗口</translation>
@@ -1892,6 +1928,46 @@ STOP</source>
             <translation>（仅位姿）</translation>
         </message>
         <message>
+            <source>front</source>
+            <translation>前</translation>
+        </message>
+        <message>
+            <source>rear</source>
+            <translation>后</translation>
+        </message>
+        <message>
+            <source>up</source>
+            <translation>上</translation>
+        </message>
+        <message>
+            <source>down</source>
+            <translation>下</translation>
+        </message>
+        <message>
+            <source>noflip</source>
+            <translation>不翻转</translation>
+        </message>
+        <message>
+            <source>flip</source>
+            <translation>翻转</translation>
+        </message>
+        <message>
+            <source>no program is open</source>
+            <translation>没有打开的程序</translation>
+        </message>
+        <message>
+            <source>the robot is moving: record at standstill</source>
+            <translation>机器人正在运动：请在静止时记录</translation>
+        </message>
+        <message>
+            <source>the active tool {0} has no known pose</source>
+            <translation>当前工具 {0} 没有已知位姿</translation>
+        </message>
+        <message>
+            <source>select the point to insert next to first</source>
+            <translation>请先选择要在其旁边插入的点位</translation>
+        </message>
+        <message>
             <source>Not recorded: {0}</source>
             <translation>未记录：{0}</translation>
         </message>
@@ -1940,12 +2016,24 @@ STOP</source>
             <translation>已保存 {0}</translation>
         </message>
         <message>
+            <source>select a point first</source>
+            <translation>请先选择一个点位</translation>
+        </message>
+        <message>
             <source>Cannot move: {0}</source>
             <translation>无法移动：{0}</translation>
         </message>
         <message>
             <source>Moving to {0}</source>
             <translation>正在移动到 {0}</translation>
+        </message>
+        <message>
+            <source>select one or more points in the table</source>
+            <translation>请在表格中选择一个或多个点位</translation>
+        </message>
+        <message>
+            <source>MoveC needs 2 points (via, end) or 3 (start, via, end); {0} selected</source>
+            <translation>MoveC 需要 2 个点位（中间点、终点）或 3 个（起点、中间点、终点）；已选择 {0} 个</translation>
         </message>
         <message>
             <source>No line: {0}</source>
@@ -2035,8 +2123,8 @@ STOP</source>
             <translation>正在计算…</translation>
         </message>
         <message>
-            <source>TCP in the flange frame: x y z = {0} mm (tip at {1} mm in the base frame); largest residual {2:.3f} mm, rms {3:.3f} mm.</source>
-            <translation>法兰坐标系下的 TCP：x y z = {0} mm（尖点在基坐标系中的位置 {1} mm）；最大残差 {2:.3f} mm，均方根 {3:.3f} mm。</translation>
+            <source>TCP in the flange frame: x y z = {0} mm (tip at {1} mm in the base frame); largest residual {2:.3f} mm, rms {3:.3f} mm; orientations up to {4:.0f}° apart, {5:.0f}° in the weakest direction.</source>
+            <translation>法兰坐标系下的 TCP：x y z = {0} mm（尖点在基坐标系中的位置 {1} mm）；最大残差 {2:.3f} mm，均方根 {3:.3f} mm；姿态最大相差 {4:.0f}°，最弱方向上相差 {5:.0f}°。</translation>
         </message>
         <message>
             <source>Refused: {0}</source>
@@ -2049,6 +2137,14 @@ STOP</source>
         <message>
             <source>Save the tool in the cell folder and apply it to the controller</source>
             <translation>将工具保存到工作站文件夹并应用到控制器</translation>
+        </message>
+        <message>
+            <source>record at least {0} touches first</source>
+            <translation>请先记录至少 {0} 个接触点</translation>
+        </message>
+        <message>
+            <source>the calibration is being computed</source>
+            <translation>正在计算标定结果</translation>
         </message>
         <message>
             <source>Not saved: {0}</source>
@@ -2080,6 +2176,10 @@ STOP</source>
         <message>
             <source>Save user frame</source>
             <translation>保存用户坐标系</translation>
+        </message>
+        <message>
+            <source>the active tool {0} has no known pose</source>
+            <translation>当前工具 {0} 没有已知位姿</translation>
         </message>
         <message>
             <source>Not recorded: {0}</source>
@@ -2120,6 +2220,14 @@ STOP</source>
         <message>
             <source>Save the frame in the cell folder and apply it to the controller</source>
             <translation>将坐标系保存到工作站文件夹并应用到控制器</translation>
+        </message>
+        <message>
+            <source>record the three points first</source>
+            <translation>请先记录三个点</translation>
+        </message>
+        <message>
+            <source>the frame is being computed</source>
+            <translation>正在计算坐标系</translation>
         </message>
         <message>
             <source>Not saved: {0}</source>

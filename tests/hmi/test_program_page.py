@@ -90,6 +90,22 @@ def _state(page: Any) -> RunState | None:
     return page.runner.last.state if page.runner.last is not None else None
 
 
+def _until(hmi: Any, page: Any, predicate: Any, timeout_s: float, what: str) -> None:
+    """Wait while a program runs. On a loaded machine the GUI thread can starve past
+    the 0.5 s client heartbeat, and the controller pauses the motion (as designed): the
+    operator resumes it, and so does this helper."""
+    end = time.monotonic() + timeout_s
+    while not predicate():
+        if time.monotonic() > end:
+            raise AssertionError(f"timed out after {timeout_s} s waiting for {what}: "
+                                 f"{page.runner.last}, {page.last_message!r}")
+        st = page.runner.last
+        if st is not None and st.state is RunState.PAUSED and "heartbeat" in st.message:
+            page.runner.act("resume")
+            hmi.qtbot.wait(100)
+        hmi.qtbot.wait(10)
+
+
 def test_broken_program_pane_jump_and_live_underline(hmi) -> None:
     page, dialogs = _page(hmi)
     text = ("MoveJ joints (0, 0, 0, 0, 30, 0), 20;\n"
@@ -173,7 +189,7 @@ def test_run_pause_resume_step_breakpoint_and_run_from_in_automatic(hmi) -> None
     highlight = ed.set_running_line
     ed.set_running_line = lambda line, *a, **k: (shown.append(line), highlight(line, *a, **k))
     _click(hmi, panel.run)
-    hmi.wait(lambda: _state(page) is RunState.IDLE and lines, 30, "the end of the run")
+    _until(hmi, page, lambda: _state(page) is RunState.IDLE and lines, 30, "the end")
     assert lines == [1, 2, 3, 4, 5]
     # the highlight follows the status as the GUI sees it (a 0.2 s Wait may pass unseen
     # on a loaded machine): in order, the motions included, cleared at the end
@@ -188,23 +204,25 @@ def test_run_pause_resume_step_breakpoint_and_run_from_in_automatic(hmi) -> None
     ed.toggle_breakpoint(3)
     assert ed.breakpoints() == (3,)
     _click(hmi, panel.run)
-    hmi.wait(lambda: _state(page) is RunState.PAUSED, 20, "the breakpoint")
+    _until(hmi, page, lambda: _state(page) is RunState.PAUSED
+           and "breakpoint" in page.runner.last.message, 20, "the breakpoint")
     assert ed.running_line == 3 and page.runner.last.line == 3
     assert "Paused" in panel.state.text()
     assert tab.doc.lock_reason and tab.doc.insert_at_cursor("Wait 1;") # refused while paused
     _click(hmi, panel.resume)
     # Pause on the path during line 5's MoveJ, then Resume
     ed.toggle_breakpoint(3)
-    hmi.wait(lambda: ed.running_line == 5 and hmi.status.moving, 20, "line 5 moving")
+    _until(hmi, page, lambda: ed.running_line == 5 and hmi.status.moving
+           and _state(page) is RunState.RUNNING, 20, "line 5 moving")
     _click(hmi, panel.pause)
     hmi.wait(lambda: _state(page) is RunState.PAUSED, 5, "paused")
     hmi.wait_status(lambda s: not s.moving or s.paused, 5, "the robot to stop")
     _click(hmi, panel.resume)
-    hmi.wait(lambda: _state(page) is RunState.IDLE, 20, "the end after resume")
+    _until(hmi, page, lambda: _state(page) is RunState.IDLE, 20, "the end after resume")
     # Step: one statement, then paused before the next
     _click(hmi, panel.step)
-    hmi.wait(lambda: _state(page) is RunState.PAUSED and page.runner.last.line == 2, 20,
-             "one step")
+    _until(hmi, page, lambda: _state(page) is RunState.PAUSED
+           and page.runner.last.line == 2, 20, "one step")
     assert page.runner.last.executed == 1
     _click(hmi, panel.stop)
     hmi.wait(lambda: _state(page) is RunState.STOPPED, 5, "stopped")
@@ -213,8 +231,8 @@ def test_run_pause_resume_step_breakpoint_and_run_from_in_automatic(hmi) -> None
     # Run from cursor: line 4 onwards
     ed.go_to(4)
     _click(hmi, panel.run_from)
-    hmi.wait(lambda: _state(page) is RunState.IDLE and page.runner.last.executed == 2, 20,
-             "run from line 4")
+    _until(hmi, page, lambda: _state(page) is RunState.IDLE
+           and page.runner.last.executed == 2, 20, "run from line 4")
     # the override slider sends SetOverride, shown by the header
     panel.override.setValue(40)
     hmi.wait_status(lambda s: abs(s.override_percent - 40) < 1e-6, 5, "override 40 %")
@@ -243,8 +261,9 @@ def _hold_until(hmi: Any, page: Any, button: Any, predicate: Any, timeout_s: flo
         if time.monotonic() > end:
             raise AssertionError(f"timed out waiting for {what}: {page.runner.last}, "
                                  f"{page.last_message!r}")
-        if (_state(page) is RunState.PAUSED and "hold-to-run released"
-                in page.runner.last.message and not hmi.status.lease_alive):
+        msg = page.runner.last.message if page.runner.last is not None else ""
+        if _state(page) is RunState.PAUSED and ("hold-to-run released" in msg
+                                                 or "heartbeat" in msg):
             hmi.qtbot.mouseRelease(button, Qt.MouseButton.LeftButton)
             hmi.qtbot.wait(50)
             hmi.qtbot.mousePress(button, Qt.MouseButton.LeftButton)

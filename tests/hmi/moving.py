@@ -7,7 +7,7 @@ import time
 from er50hmi.motion import commands as c
 
 
-def move_joints(h, joints, speed_percent=50.0, timeout_s=60.0):
+def move_joints(h, joints, speed_percent=100.0, timeout_s=60.0):
     """A held MoveJ like ``Hmi.move_joints``, resumed when the loaded test machine stalls the
     GUI thread long enough for the hold-to-run lease to lapse (the robot pauses then)."""
     ctl = h.controller

@@ -190,7 +190,7 @@ def test_move_to_point_is_hold_to_run_in_manual(hmi):
     hmi.power_on()
     points = {p.name: p.joints for p in teach.list_points(doc.text())}
     page.select_points(["AbovePick"])
-    page.move_speed.setValue(40)
+    page.move_speed.setValue(100)
     move = page.move
     hmi.wait(move.isEnabled, 5, "Move to point enabled")
     assert "hold" in move.text()

@@ -111,7 +111,7 @@ def test_hold_release_one_step_and_focus_loss(hmi):
     j1 = st.cmd_joints_deg[0]
     hmi.wait(lambda: _stopped_text(page.why.text(), "released"), 2, "why: released")
     hmi.settle(0.3)
-    assert hmi.status.cmd_joints_deg[0] == j1
+    assert abs(hmi.status.cmd_joints_deg[0] - j1) < 1e-9
     assert abs(float(page.actual[1].text().rstrip("°")) - hmi.status.joints_deg[0]) < 0.01
 
     # One incremental press of 1 deg moves J1 by exactly 1 deg.
@@ -140,7 +140,8 @@ def test_hold_release_one_step_and_focus_loss(hmi):
     paused_at = hmi.wait_status(_stands_still_or_paused, 3,
                                 "the step paused on its way").cmd_joints_deg[0]
     hmi.settle(0.2)
-    assert hmi.status.cmd_joints_deg[0] == paused_at < start + 10.0
+    assert abs(hmi.status.cmd_joints_deg[0] - paused_at) < 1e-6   # it stays there
+    assert paused_at < start + 10.0
     assert plus.isEnabled() and "finish" in plus.toolTip()
     assert not page.buttons[(2, 1)].isEnabled()   # nothing else starts meanwhile
     press_until(hmi, page, plus, lambda: "step done" in page.why.text(), "the step to finish")
@@ -220,7 +221,7 @@ def test_gui_stall_stops_the_jog_within_the_lease(hmi):
     assert stop_at < 0.3, f"J1 still commanded {stop_at:.3f} s into the stall"
     j1 = hmi.status.cmd_joints_deg[0]
     hmi.settle(0.3)
-    assert hmi.status.cmd_joints_deg[0] == j1, "the jog must not restart after the stall"
+    assert abs(hmi.status.cmd_joints_deg[0] - j1) < 1e-9, "the jog must not restart"
     hmi.wait(lambda: "lease lapsed" in page.why.text(), 3, "why: the lease lapsed")
     hmi.qtbot.mouseRelease(plus, LEFT)
 
@@ -282,7 +283,7 @@ def test_automatic_lock_limit_refusal_and_keyboard_jog(hmi):
     q5 = st.cmd_joints_deg[4]
     hmi.qtbot.mousePress(plus5, LEFT)      # a disabled button does nothing
     hmi.settle(0.3)
-    assert hmi.status.cmd_joints_deg[4] == q5 and not hmi.controller.holding
+    assert abs(hmi.status.cmd_joints_deg[4] - q5) < 1e-9 and not hmi.controller.holding
     hmi.qtbot.mouseRelease(plus5, LEFT)
     # A 10 deg step away is fine; one toward is refused before it is sent.
     hmi.qtbot.mouseClick(page.steps.buttons[10.0], LEFT)

@@ -31,6 +31,7 @@ from PySide6.QtWidgets import (
     QComboBox,
     QFileDialog,
     QGraphicsItem,
+    QGraphicsView,
     QHBoxLayout,
     QLabel,
     QPushButton,
@@ -246,6 +247,9 @@ class PlotsPanel(QWidget):
 
         self.glw = _TimedLayout()
         self.glw.setBackground("w")
+        # Every curve changes at each redraw: one full repaint is cheaper than
+        # working out the union of 19 changed regions (measured).
+        self.glw.setViewportUpdateMode(QGraphicsView.ViewportUpdateMode.FullViewportUpdate)
         self.glw.ci.setContentsMargins(2, 2, 2, 2)
         lay.addWidget(self.glw, 1)
         self.plot_pos = self._plot(0)
@@ -279,6 +283,8 @@ class PlotsPanel(QWidget):
         p.disableAutoRange()
         p.hideButtons()
         p.setMenuEnabled(False)
+        # A fixed width: tick labels of another length do not re-lay the whole row.
+        p.getAxis("left").setWidth(46)
         for name in ("left", "bottom"):
             ax = p.getAxis(name)
             ax.setTextPen("#333")
@@ -454,7 +460,7 @@ class PlotsPanel(QWidget):
                   self.tr("TCP speed (mm/s)"), self.tr("Following error (deg)"))
         for p, title in zip(self.plot_items, titles, strict=True):
             p.setTitle(title, color="#222", size="9pt")
-            p.setLabel("bottom", self.tr("t (s)"))
+        self.glw.setToolTip(self.tr("Time axis: seconds before now"))
 
 
 class _TimedLayout(pg.GraphicsLayoutWidget):  # type: ignore[misc]

@@ -163,6 +163,8 @@ def test_entered_tool_user_frame_by_three_points_select_and_delete(hmi):
     page.tool_table.selectRow(row)
     _click(hmi, page.delete_tool)
     hmi.wait_status(lambda s: "gripper" not in s.tools, 5, "gripper deleted")
+    hmi.wait(lambda: page.tool_table.rowCount() == 1, 3, "the row gone")
+    assert not page.delete_tool.isEnabled()       # its selection did not pass to another row
     page.tabs.setCurrentIndex(2)
     hmi.wait(lambda: page.user_table.rowCount() == 1, 3, "the table row")
     page.user_table.selectRow(0)

@@ -286,6 +286,8 @@ class FramesPage(Page):
             keep = self._selected_name(kind)
             rows = self.rows(kind)
             table.blockSignals(True)
+            # Selection by name, never by row: a deleted row must not pass its selection on.
+            table.clearSelection()
             table.setRowCount(len(rows))
             for r, (name, pose, where) in enumerate(rows):
                 mark = "●" if name == active[kind] else ""

@@ -87,6 +87,8 @@ def test_teach_record_insert_edit_delete_rename_save_round_trip(hmi):
     page.select_points(["P1"])
     _click(hmi, page.delete)
     assert "P1" not in [p.name for p in page.points] and "Point P1" not in doc.text()
+    assert page.current_point() is None           # nothing selected: nothing to act on
+    assert not page.rename.isEnabled() and not page.move.isEnabled()
 
     # Rename through the dialog (replaced) renames the uses too.
     page.ask_name = lambda *a: "Grip"

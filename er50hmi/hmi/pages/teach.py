@@ -437,11 +437,10 @@ class TeachPage(Page):
         return [self.points[r].name for r in self.selected_rows()]
 
     def current_point(self) -> TeachPoint | None:
+        """The first selected point: only a highlighted row is acted on (never the row the
+        keyboard focus was left on, which after a delete is a neighbour)."""
         rows = self.selected_rows()
-        if rows:
-            return self.points[rows[0]]
-        r = self.table.currentRow()
-        return self.points[r] if 0 <= r < len(self.points) else None
+        return self.points[rows[0]] if rows else None
 
     def select_points(self, names: list[str]) -> None:
         """Select the rows of these points (tests and the page itself)."""

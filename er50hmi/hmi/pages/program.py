@@ -241,6 +241,7 @@ class ProgramPage(Page):
         self.problems.setAlternatingRowColors(True)
         self.problems.setColumnCount(3)
         self.problems.setUniformRowHeights(True)
+        self.problems.setMinimumHeight(40)
         self.problems.itemClicked.connect(self._problem_clicked)
         self.problems.itemActivated.connect(self._problem_clicked)
         self.problems_title = QLabel()
@@ -266,7 +267,7 @@ class ProgramPage(Page):
         self.split_v.addWidget(pbox)
         self.split_v.addWidget(self.panel)
         self.split_v.setStretchFactor(0, 1)
-        self.split_v.setSizes([500, 80, 190])
+        self.split_v.setSizes([500, 96, 190])
         for s in (self.split_h, self.split_v):
             s.setChildrenCollapsible(False)
             s.splitterMoved.connect(lambda *_: self._save_splitters())

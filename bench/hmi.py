@@ -18,7 +18,7 @@ process (2 ms, SCHED_FIFO requested). The child:
    (``hmi_first_frame_s``, ``hmi_connected_s``: from the parent's clock just
    before it started the child — a cold start of the interpreter included);
 2. jogs J1 from the Joint jog page: press and release the J1 +/- HoldButtons
-   with QTest mouse events, 0.4 s each, ``JOG_TRIALS`` times, in MANUAL;
+   with QTest mouse events, 0.8 s each, ``JOG_TRIALS`` times, in MANUAL;
    ``jog_start_latency_ms_*`` = press event to the first sample whose commanded
    J1 changed; ``jog_stop_latency_ms_*`` = release event to the first braking
    sample (commanded speed below 0.999 x the speed before the release);
@@ -69,6 +69,7 @@ from _client import first_braking, percentile  # noqa: E402
 from _targets import finish, missed_targets  # noqa: E402
 
 JOG_TRIALS = 20
+JOG_HOLD_S = 0.8   # long enough to reach the jog speed: the stop is judged from cruise
 ESTOP_TRIALS = 8
 PERIOD_S = 0.002
 PROBE_MS = 5
@@ -266,7 +267,7 @@ class _Child:
             t_press = time.monotonic()
             QTest.mousePress(button, Qt.MouseButton.LeftButton, Qt.KeyboardModifier.NoModifier,
                              center)
-            self._pump(0.4)
+            self._pump(JOG_HOLD_S)
             t_release = time.monotonic()
             QTest.mouseRelease(button, Qt.MouseButton.LeftButton,
                                Qt.KeyboardModifier.NoModifier, center)
@@ -344,7 +345,7 @@ class _Child:
         timer.timeout.connect(lambda: probe.append(time.monotonic()))
         ctl.send(c.ResetCycleStats())
         self._pump(0.2)
-        view = self.window.view3d
+        view = getattr(self.window.view3d, "glwin", self.window.view3d)
         plots = self.window.plots
         timer.start()
         cpu0, t0 = _cpu_s(), time.monotonic()

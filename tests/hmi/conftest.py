@@ -91,19 +91,34 @@ class Hmi:
             self.wait_status(lambda s: s.powered and s.group_state.name == "STANDBY",
                              10.0, "power on")
 
-    def move_joints(self, joints: Any, speed_percent: float = 50.0) -> None:
-        """A MoveJ held by the test (MANUAL needs the lease) to ``joints``."""
+    def move_joints(self, joints: Any, speed_percent: float = 50.0,
+                    timeout_s: float = 60.0) -> None:
+        """A MoveJ held by the test (MANUAL needs the lease) to ``joints``. A loaded test
+        machine can stall the GUI thread past the 0.1 s lease (the robot pauses, as it
+        must): then it is pressed again and resumed."""
         from er50hmi.motion import commands as c
 
-        self.controller.press_hold(self)
+        ctl = self.controller
+        ctl.press_hold(self)
         try:
-            self.controller.send(c.MoveJ(joints_deg=tuple(joints), speed_percent=speed_percent))
-            self.wait_status(lambda s: s.moving, 3.0, "the MoveJ to start")
-            self.wait_status(lambda s: not s.moving and max(
-                abs(a - b) for a, b in zip(s.joints_deg, joints, strict=True)) < 0.01,
-                30.0, f"the MoveJ to {tuple(joints)}")
+            ctl.send(c.MoveJ(joints_deg=tuple(joints), speed_percent=speed_percent))
+            end = time.monotonic() + timeout_s
+            last_resume = 0.0
+            while True:
+                s = self.status
+                if not s.moving and not s.queued and max(
+                        abs(a - b) for a, b in zip(s.joints_deg, joints, strict=True)) < 0.01:
+                    return
+                if time.monotonic() > end:
+                    raise AssertionError(f"MoveJ to {tuple(joints)} did not arrive: "
+                                         f"{s.joints_deg}, paused={s.paused} {s.pause_reason}")
+                if s.paused and time.monotonic() - last_resume > 0.3:
+                    ctl.press_hold(self)
+                    ctl.send(c.Resume())
+                    last_resume = time.monotonic()
+                self.qtbot.wait(20)
         finally:
-            self.controller.release_hold(self)
+            ctl.release_hold(self)
 
     def set_mode(self, mode: Any) -> None:
         from er50hmi.motion import commands as c

@@ -164,7 +164,12 @@ class Header(QFrame):
         self.connection.set_level(level, f"{bus}: {conn_text}")
         self.power.set_level("ok" if s.powered else "off",
                              self.tr("Power on") if s.powered else self.tr("Power off"))
-        group = s.group_state.value
+        names = {GroupState.DISABLED: self.tr("Disabled"), GroupState.STANDBY: self.tr("Standby"),
+                 GroupState.MOVING: self.tr("Moving"), GroupState.HOMING: self.tr("Homing"),
+                 GroupState.STOPPING: self.tr("Stopping"),
+                 GroupState.ERROR_STOP: self.tr("Error stop")}
+        group = names[s.group_state]
+        self.group.setToolTip(self.tr("Group state (PLCopen {0})").format(s.group_state.value))
         if s.estop_latched:
             group = self.tr("E-STOP")
         elif s.paused:

@@ -23,7 +23,8 @@ class HoldButton(QPushButton):
     """A push button that reports press and end-of-press, whatever ends it.
 
     ``hold_started`` on the press; ``hold_ended`` exactly once per press, however it
-    ends. ``clicked`` still works for controls that are a click in AUTOMATIC."""
+    ends. A control that is a click in AUTOMATIC acts on ``hold_started`` too (the
+    press, as a stop would): ``clicked`` does not fire, the hold's end comes first."""
 
     hold_started = Signal()
     hold_ended = Signal()

@@ -8,7 +8,7 @@ import numpy as np
 from PySide6.QtCore import Qt
 
 from er50hmi.hmi import pointtable as pt
-from er50hmi.motion.commands import OperatingMode
+from er50hmi.motion.commands import Abort, MoveJ, OperatingMode
 from er50hmi.motion.status import PauseReason
 from er50hmi.program import teach
 from er50hmi.program.files import ProgramStore
@@ -196,6 +196,15 @@ def test_move_to_point_is_hold_to_run_in_manual(hmi):
     move = page.move
     hmi.wait(move.isEnabled, 5, "Move to point enabled")
     assert "hold" in move.text()
+    # While another motion runs, Move to point is refused (it would queue behind it).
+    hmi.controller.press_hold(hmi)
+    try:
+        hmi.controller.send(MoveJ(joints_deg=(0, 0, -10, 0, 30, 0), speed_percent=20))
+        hmi.wait(lambda: not move.isEnabled() and "busy" in move.toolTip(), 5, "Move refused")
+    finally:
+        hmi.controller.release_hold(hmi)
+    hmi.controller.send(Abort())
+    hmi.wait(move.isEnabled, 10, "Move to point enabled again")
     try:
         _hold_until(hmi, move, lambda s: s.moving and s.joints_deg[0] < -3.0, 10, "on its way")
     finally:

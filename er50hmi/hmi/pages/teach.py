@@ -47,6 +47,7 @@ from er50hmi.motion import guards
 from er50hmi.motion.guards import Verdict
 from er50hmi.motion.status import Reply, ReplyKind, Status
 from er50hmi.program import teach
+from er50hmi.program.executor import RunState
 from er50hmi.program.teach import TeachError, TeachPoint
 
 # Parsing the program on every keystroke of the editor is wasted while the page is
@@ -72,6 +73,7 @@ class TeachPage(Page):
         self._after_abort: tuple[int, c.Command] | None = None
         self._config_cache: dict[tuple[float, ...], tuple[str, str, str] | None] = {}
         self._reload_gen = 0
+        self._run_state: Any = None     # the Program page's ExecutorStatus
         robot = ctx.robot
 
         self.stack = QStackedWidget()
@@ -215,6 +217,7 @@ class TeachPage(Page):
             lambda _: self._refresh_controls(ctx.controller.status))
         ctx.hub.frames_changed.connect(self._frames_changed)
         ctx.controller.reply_arrived.connect(self._reply)
+        ctx.hub.executor_status.connect(self._executor_status)
         self._motion_changed()
         self.retranslate()
         self._show_columns(self.columns.currentIndex())
@@ -619,7 +622,23 @@ class TeachPage(Page):
         p = self.current_point()
         if p is None:
             return Verdict(False, self.tr("select a point first"))
-        return self.ctx.controller.verdict(guards.can_move)
+        run = self._run_state
+        if run is not None and run.state in (RunState.RUNNING, RunState.PAUSED,
+                                             RunState.STEPPING):
+            return Verdict(False, self.tr("a program is running: stop it on the Program page "
+                                          "first"))
+        v = self.ctx.controller.verdict(guards.can_move)
+        s = self.ctx.controller.status
+        own_pause = s.paused and s.active_command == "MoveJ"
+        if v and (s.moving or s.queued or s.active_command) and not own_pause:
+            # can_move queues behind a running motion; a move to a point must not.
+            return Verdict(False, self.tr("the robot is busy: wait until it stands still"))
+        return v
+
+    def _executor_status(self, st: Any) -> None:
+        self._run_state = st
+        self._status_key = None
+        self._status_changed(self.ctx.controller.status)
 
     def _move_pressed(self) -> None:
         ctl = self.ctx.controller

@@ -219,6 +219,7 @@ class JogSession(QObject):
         self.running = False       # a motion of ours may be on its way
         self.released_by = ""      # why the press ended ('' while held)
         self.lapsed = False        # the lease ran out while the control was held
+        self.estopped = False      # the line said "emergency stop" for this press
         self.cause = ""            # the cause the next release reports (focus lost, ...)
         self.level = "off"
         self._render: Callable[[], str] = lambda: self.tr("No jog yet.")
@@ -254,6 +255,7 @@ class JogSession(QObject):
         self.label = label
         self.released_by = ""
         self.lapsed = False
+        self.estopped = False
         self.running = True
         if self.paused_step(label):
             self.ctl.press_hold(source)
@@ -310,6 +312,7 @@ class JogSession(QObject):
         st = self.ctl.status
         why, lapsed, released = r.reason, self.lapsed, self.released_by
         if st.estop_latched:
+            self.estopped = True
             self._finish("error", lambda: self.tr("{0} stopped: emergency stop").format(label))
         elif why:
             self._finish("warn", lambda: self.tr("{0} stopped: {1}").format(
@@ -340,12 +343,18 @@ class JogSession(QObject):
                     "respond in time); release and press {0} again to finish it").format(label))
 
     def _on_status(self, s: Status) -> None:
+        label = self.label
+        if s.estop_latched and not self.estopped and (self.running or self.source is not None):
+            # Said also when the jog had already ended (a lapse) while the press lasted:
+            # the e-stop is what the operator must know about.
+            self.estopped = True
+            self._finish("error", lambda: self.tr("{0} stopped: emergency stop").format(label))
+            return
         if not self.running:
             return
-        label = self.label
         if s.estop_latched:
-            self._finish("error", lambda: self.tr("{0} stopped: emergency stop").format(label))
-        elif s.group_state is GroupState.ERROR_STOP:
+            return
+        if s.group_state is GroupState.ERROR_STOP:
             err = s.error
             self._finish("error", lambda: self.tr("{0} stopped: error stop ({1})").format(
                 label, reason_text(err)))

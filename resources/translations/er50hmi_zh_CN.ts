@@ -600,6 +600,34 @@
             <translation>已下电</translation>
         </message>
         <message>
+            <source>Disabled</source>
+            <translation>未使能</translation>
+        </message>
+        <message>
+            <source>Standby</source>
+            <translation>待机</translation>
+        </message>
+        <message>
+            <source>Moving</source>
+            <translation>运动中</translation>
+        </message>
+        <message>
+            <source>Homing</source>
+            <translation>回原点</translation>
+        </message>
+        <message>
+            <source>Stopping</source>
+            <translation>停止中</translation>
+        </message>
+        <message>
+            <source>Error stop</source>
+            <translation>错误停止</translation>
+        </message>
+        <message>
+            <source>Group state (PLCopen {0})</source>
+            <translation>机器人组状态（PLCopen {0}）</translation>
+        </message>
+        <message>
             <source>E-STOP</source>
             <translation>急停</translation>
         </message>
@@ -911,8 +939,8 @@
             <translation>跟随误差（度）</translation>
         </message>
         <message>
-            <source>t (s)</source>
-            <translation>t（秒）</translation>
+            <source>Time axis: seconds before now</source>
+            <translation>时间轴：距现在的秒数</translation>
         </message>
     </context>
     <context>
@@ -2018,6 +2046,14 @@ STOP</source>
         <message>
             <source>select a point first</source>
             <translation>请先选择一个点位</translation>
+        </message>
+        <message>
+            <source>a program is running: stop it on the Program page first</source>
+            <translation>程序正在运行：请先在“程序”页面停止</translation>
+        </message>
+        <message>
+            <source>the robot is busy: wait until it stands still</source>
+            <translation>机器人忙：请等待其静止</translation>
         </message>
         <message>
             <source>Cannot move: {0}</source>

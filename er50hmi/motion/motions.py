@@ -36,6 +36,10 @@ Joints = tuple[float, ...]
 # stopping distance (factor, plus a pad in deg), so it stops before the limit.
 JOG_LIMIT_MARGIN = 1.5
 JOG_LIMIT_PAD_DEG = 0.02
+# ... and then creeps the rest at this speed until it is this close (less than the
+# guards' AT_LIMIT_DEG, so a further jog toward the limit is refused).
+JOG_LIMIT_CREEP_DEG_S = 1.0
+JOG_LIMIT_ARRIVED_DEG = 0.04
 # Cartesian jog near a singularity: stop when the speed scale falls to this;
 # never creep slower than this share of the mode's speed while slowing; stop
 # when the joints allow less than this share of it.
@@ -264,15 +268,22 @@ class JointJogMotion(Motion):
             rate = _tcp_rate_caps(self.robot, q_prev, self.tool, i)
             if rate > 1e-9:
                 v_allowed = min(v_allowed, self.cap / rate)
+        limit = self.hi if self.direction > 0 else self.lo
+        remaining = abs(limit - ramp.position)
+        arrived = remaining <= JOG_LIMIT_ARRIVED_DEG
         if not self.released:
-            limit = self.hi if self.direction > 0 else self.lo
-            remaining = abs(limit - ramp.position)
-            if remaining <= ramp.stopping_distance() * JOG_LIMIT_MARGIN + JOG_LIMIT_PAD_DEG:
+            braking_zone = ramp.stopping_distance() * JOG_LIMIT_MARGIN + JOG_LIMIT_PAD_DEG
+            if not self.at_limit and remaining <= braking_zone:
                 self.at_limit = True
                 self.warning = f"J{i + 1} stopped at its range limit {limit:g} deg"
+            if not self.at_limit:
+                ramp.set_target_velocity(self.direction * v_allowed)
+            elif arrived or remaining <= braking_zone:
                 ramp.set_target_velocity(0.0)
             else:
-                ramp.set_target_velocity(self.direction * v_allowed)
+                # Braked with a margin, short of the limit: the rest at a creep, so the
+                # joint ends at the limit and the guards refuse a jog further toward it.
+                ramp.set_target_velocity(self.direction * min(v_allowed, JOG_LIMIT_CREEP_DEG_S))
         pos = ramp.step()
         # Hard guarantees: never beyond the range, never above the manual cap.
         prev = q_prev[i]
@@ -284,7 +295,7 @@ class JointJogMotion(Motion):
         if pos > self.hi or pos < self.lo:
             pos = min(self.hi, max(self.lo, pos))
             ramp.override_state(pos, 0.0)
-        if (self.released or self.at_limit) and ramp.standstill:
+        if ramp.standstill and (self.released or (self.at_limit and arrived)):
             self.done = True
         q = list(q_prev)
         q[i] = pos

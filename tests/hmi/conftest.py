@@ -72,7 +72,10 @@ class Hmi:
                 raise AssertionError(f"timed out after {timeout_s} s waiting for {what}; "
                                      f"status: group={self.status.group_state} "
                                      f"powered={self.status.powered} "
-                                     f"error={self.status.error!r}")
+                                     f"error={self.status.error!r} "
+                                     f"active={self.status.active_command!r} "
+                                     f"paused={self.status.paused} "
+                                     f"joints={self.status.cmd_joints_deg}")
             self.qtbot.wait(10)
 
     def wait_status(self, predicate: Callable[[Any], bool], timeout_s: float = 10.0,

@@ -271,13 +271,11 @@ def test_automatic_lock_limit_refusal_and_keyboard_jog(hmi):
     hmi.qtbot.mouseRelease(plus5, LEFT)
     st = hmi.wait_status(_stands_still, 3, "standstill at the limit")
     assert "J5" in page.why.text()
-    # The core's jog brakes early enough to stop short of the limit (within 0.5 deg);
-    # a joint within AT_LIMIT_DEG of it counts as standing at it.
-    assert hi - 0.5 < st.cmd_joints_deg[4] <= hi
-    move_to(hmi, (0, 0, 0, 0, hi - guards.AT_LIMIT_DEG / 2, 0))
-    st = hmi.status
+    # The core's jog brakes with a margin, then creeps the rest: it ends within
+    # AT_LIMIT_DEG of the limit, where the guard counts it as standing at it.
+    assert hi - guards.AT_LIMIT_DEG <= st.cmd_joints_deg[4] <= hi
     hmi.wait(lambda: page.buttons[(5, -1)].isEnabled(), 3, "J5- enabled")
-    assert not plus5.isEnabled()
+    hmi.wait(lambda: not plus5.isEnabled(), 3, "J5+ refused at the limit")
     assert "range limit" in plus5.toolTip()
     assert page.bars[5].near_limit
     q5 = st.cmd_joints_deg[4]

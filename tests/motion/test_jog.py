@@ -7,6 +7,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from er50hmi.motion import commands as c
 from er50hmi.motion.status import GroupState, ReplyKind
@@ -107,13 +108,16 @@ def test_lease_not_renewed_stops_the_jog_by_itself(rec_path: Path) -> None:
     assert np.all(np.abs(v[i_still:]) < 1e-9)
 
 
-def test_joint_jog_stops_at_the_range_limit_and_never_beyond(rec_path: Path) -> None:
+@pytest.mark.parametrize("speed", [c.SpeedMode.HIGH, c.SpeedMode.MIDDLE])
+def test_joint_jog_stops_at_the_range_limit_and_never_beyond(rec_path: Path, speed) -> None:
+    from er50hmi.motion.guards import AT_LIMIT_DEG
+
     start = (0.0, -20.0, 30.0, 0.0, 110.0, 0.0)
     hi = MODEL.max_deg[4]
     assert hi == 120.0
     with rt_cell(start) as cell:
         power_on(cell)
-        done(cell, c.SetSpeedMode(c.SpeedMode.HIGH))
+        done(cell, c.SetSpeedMode(speed))
         with held(cell), Recording(cell, rec_path) as rec:
             jog = cell.send(c.JogJoint(axis=5, direction=1))
             reply = cell.wait(jog, 5.0)
@@ -125,7 +129,9 @@ def test_joint_jog_stops_at_the_range_limit_and_never_beyond(rec_path: Path) -> 
     rows = rec.rows
     assert rows[:, CMD_Q][:, 4].max() <= hi
     assert rows[:, ACT_Q][:, 4].max() <= hi
-    assert st.cmd_joints_deg[4] > hi - 2.0, "the jog stopped far before the limit"
+    # It ends at the limit (braked with a margin, then crept the rest), so the guard that
+    # refuses a further jog toward it agrees with the "stopped at its range limit".
+    assert st.cmd_joints_deg[4] >= hi - AT_LIMIT_DEG, st.cmd_joints_deg[4]
     assert any("J5" in w for w in st.warnings), st.warnings
     expect(again, ReplyKind.REJECTED, "J5", "range limit")
 

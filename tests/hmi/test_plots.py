@@ -59,7 +59,8 @@ def test_decimation_keeps_spikes_and_the_newest_time():
 
 def test_plots_follow_pause_and_export(hmi, tmp_path):
     plots = hmi.window.plots
-    hmi.wait(lambda: plots.history.total > 100, 10, "samples in the plots")
+    # Over a second of history before the move (a fast move alone may span less).
+    hmi.wait(lambda: plots.history.total > 600, 10, "1.2 s of samples in the plots")
     hmi.power_on()
     move_auto(hmi, (20.0, 0.0, 0.0, 0.0, 20.0, 0.0))
     hmi.wait(lambda: plots.redraw_count > 0 and not plots._dirty, 3, "a redraw")

@@ -127,6 +127,8 @@ class GLWindow(GLViewMixin, QOpenGLWindow):  # type: ignore[misc]
         self._pending.setSingleShot(True)
         self._pending.setTimerType(Qt.TimerType.PreciseTimer)
         self._pending.timeout.connect(self._flush)
+        self._painting_now = False
+        self._request_served = False
         self.on_double_click: Any = None
         self.on_resize: Any = None
         self.on_camera_moved: Any = None
@@ -155,9 +157,25 @@ class GLWindow(GLViewMixin, QOpenGLWindow):  # type: ignore[misc]
         QOpenGLWindow.update(self)
         if self.isExposed():
             t0 = time.perf_counter()
-            QCoreApplication.sendEvent(self, QEvent(QEvent.Type.UpdateRequest))
+            self._painting_now = True
+            try:
+                QCoreApplication.sendEvent(self, QEvent(QEvent.Type.UpdateRequest))
+            finally:
+                self._painting_now = False
+            self._request_served = True
             cost = (time.perf_counter() - t0) * 1000.0
             self.frame_cost_ms += 0.2 * (cost - self.frame_cost_ms)
+
+    def event(self, ev: QEvent) -> bool:
+        # The platform's own update request for a frame already painted above painted
+        # it again (the window was dirty once more by then: measured, every frame
+        # twice, ~6 ms each, and the rate past MAX_FPS): it is dropped. Expose events
+        # are not update requests and still paint at once.
+        if (ev.type() == QEvent.Type.UpdateRequest and not self._painting_now
+                and self._request_served):
+            self._request_served = False
+            return True
+        return super().event(ev)
 
     def paintGL(self) -> None:
         self._since.start()
@@ -303,7 +321,6 @@ class RobotView(QWidget):
                                       "border: 1px solid #d99a00; border-radius: 3px; "
                                       "padding: 1px 6px; font-size: 10pt; }")
         self.live_label.setVisible(False)
-        bar.addWidget(self.live_label)
         self.trace_button = QPushButton()
         self.trace_button.setCheckable(True)
         self.trace_button.setChecked(True)
@@ -317,6 +334,13 @@ class RobotView(QWidget):
             b.setFocusPolicy(Qt.FocusPolicy.NoFocus)
             b.setStyleSheet("QPushButton { padding: 2px 8px; font-size: 10pt; }")
         lay.addLayout(bar)
+        # On a row of its own: in the toolbar it widened the dock while connecting,
+        # and the window restored at start-up grew by as much.
+        live_row = QHBoxLayout()
+        live_row.setContentsMargins(4, 0, 4, 0)
+        live_row.addWidget(self.live_label)
+        live_row.addStretch(1)
+        lay.addLayout(live_row)
 
         self.glwin = GLWindow()
         # Keyboard focus stays with the pages (keyboard jog, shortcuts).

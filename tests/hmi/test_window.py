@@ -114,6 +114,8 @@ def test_window_remembers_page_and_geometry(qtbot, tmp_path):
     from PySide6.QtCore import QSize
 
     h.window.resize(h.window.minimumSizeHint().expandedTo(QSize(1300, 850)) + QSize(40, 30))
+    # The resize reaches the dock layout through the event loop, as an operator's does.
+    h.settle(0.3)
     size = h.window.size()
     gen.close()
     gen = make_hmi(qtbot, tmp_path)

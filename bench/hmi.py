@@ -144,7 +144,7 @@ class _Child:
         (tmp / "programs").mkdir()
         opts = HmiOptions(choice=CellChoice(cell_dir=str(tmp / "cell"), period_s=PERIOD_S),
                           programs_dir=str(tmp / "programs"), lang="en", page="program")
-        app, window, ctx = build(opts)
+        app, window, ctx = build(opts, connect=True)    # as er50hmi starts it
         self.app, self.window, self.ctx = app, window, ctx
         window.confirm_close = lambda: True
         first: list[float] = []
@@ -160,7 +160,6 @@ class _Child:
         window.installEventFilter(watch)
         window.resize(1600, 1000)
         window.show()
-        ctx.controller.connect_cell()
         ctl = ctx.controller
         ctl.samples_arrived.connect(self.samples.append)
         self._wait(lambda: bool(first), 20, "the first frame")
@@ -352,24 +351,31 @@ class _Child:
         verdict = ex.run()
         if not verdict:
             raise RuntimeError(f"the experiment did not start: {verdict.reason}")
-        ticks: list[float] = []
-        last = 0.0
+        # The window's own time histories are short rings (seconds): drained as they go.
+        sources = {"ticks": ctl.tick_times, "frames": getattr(view, "frame_times", None),
+                   "plots": getattr(plots, "redraw_times", None)}
+        seen: dict[str, list[float]] = {k: [] for k in sources}
+        moving_s: list[float] = []
         while time.monotonic() - t0 < self.window_s:
+            if ctl.status.moving:
+                moving_s.append(time.monotonic())
             self.app.processEvents()
-            if ctl.tick_times and ctl.tick_times[-1] != last:
-                new = [t for t in ctl.tick_times if t > last]
-                ticks.extend(new)
-                last = ctl.tick_times[-1]
+            for key, ring in sources.items():
+                if ring:
+                    last = seen[key][-1] if seen[key] else t0
+                    seen[key].extend(t for t in ring if t > last)
             time.sleep(0.001)
+        ticks = seen["ticks"]
         t1 = time.monotonic()
         cpu1 = _cpu_s()
         timer.stop()
         status = ctl.status
+        state_in_window = ex.state.value
         ex.stop()
         self._pump(0.5)
         gaps = [b - a for a, b in itertools.pairwise(probe)]
-        frame_times = [t for t in getattr(view, "frame_times", ()) if t0 <= t < t1]
-        plot_times = [t for t in getattr(plots, "redraw_times", ()) if t0 <= t < t1]
+        frame_times = [t for t in seen["frames"] if t0 <= t < t1]
+        plot_times = [t for t in seen["plots"] if t0 <= t < t1]
         self.out.update({
             "hmi_window_s": round(t1 - t0, 2),
             "hmi_refresh_hz_median": _per_second(ticks, t0, t1),
@@ -382,7 +388,9 @@ class _Child:
             "cycle_lateness_p99_us_with_hmi": round(status.cycle.lateness_p99_us, 1),
             "cycle_overruns_with_hmi": status.cycle.overruns,
             "realtime_with_hmi": status.cycle.realtime,
-            "experiment_state_at_end": ex.state.value,
+            "experiment_state_in_window": state_in_window,
+            "experiment_moving_s": round(len({int(t - t0) for t in moving_s}), 1),
+            "experiment_message": ex.status().message,
         })
 
 

@@ -33,6 +33,15 @@ class Hub(QObject):
     frames_changed = Signal()                  # the cell folder's frames were written
     settings_changed = Signal(str)             # a QSettings key the Settings page changed
 
+    def __init__(self, parent: QObject | None = None) -> None:
+        super().__init__(parent)
+        # For a view made after the path was sent (the 3D view comes after the first frame).
+        self.last_preview_path: object = None
+        self.preview_path.connect(self._keep_preview)
+
+    def _keep_preview(self, path: object) -> None:
+        self.last_preview_path = path
+
 
 @dataclass
 class AppContext:

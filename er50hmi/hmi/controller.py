@@ -102,7 +102,8 @@ class CellController(QObject):
         self.events: list[Event] = []     # everything since the HMI started (events + refusals)
         self._timer = QTimer(self)
         self._timer.setTimerType(Qt.TimerType.PreciseTimer)
-        self._timer.setInterval(max(1, round(1000.0 / rate_hz)))
+        # Rounded down: the rate is at least rate_hz (16 ms for 60 Hz, not 17).
+        self._timer.setInterval(max(1, int(1000.0 / rate_hz)))
         self._timer.timeout.connect(self._tick)
         self._pool = QThreadPool(self)
         self._pool.setMaxThreadCount(4)

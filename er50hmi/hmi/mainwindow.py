@@ -13,9 +13,10 @@ window, so its framebuffer is composed into the widget grab).
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
-from PySide6.QtCore import QEvent, QObject, QPoint, QRect, Qt
-from PySide6.QtGui import QCloseEvent, QImage, QKeyEvent, QPainter
+from PySide6.QtCore import QEvent, QObject, QPoint, QRect, Qt, QTimer
+from PySide6.QtGui import QCloseEvent, QImage, QKeyEvent, QPainter, QPaintEvent, QShowEvent
 from PySide6.QtWidgets import (
     QApplication,
     QDockWidget,
@@ -35,14 +36,25 @@ from PySide6.QtWidgets import (
 from er50hmi.hmi.context import AppContext
 from er50hmi.hmi.header import Banner, Header
 from er50hmi.hmi.pages import PAGE_CLASSES, Page
-from er50hmi.hmi.plots import PlotsPanel
-from er50hmi.hmi.view3d import RobotView
 from er50hmi.hmi.widgets import HoldButton, show_verdict
 from er50hmi.motion import commands as c
 from er50hmi.motion import guards
 from er50hmi.motion.status import GroupState, Status
 
+if TYPE_CHECKING:
+    from er50hmi.hmi.plots import PlotsPanel
+    from er50hmi.hmi.view3d import RobotView
+
 ESTOP_KEYS = (Qt.Key.Key_F12, Qt.Key.Key_Pause)
+# The 3D view and plots are made at the latest this long after the window is shown.
+VIEWS_LATEST_MS = 400
+
+
+def _placeholder(min_w: int, min_h: int) -> QWidget:
+    w = QWidget()
+    w.setObjectName("viewPlaceholder")
+    w.setMinimumSize(min_w, min_h)
+    return w
 
 
 class SafetyPanel(QFrame):
@@ -173,16 +185,20 @@ class MainWindow(QMainWindow):
         outer.addLayout(body, 1)
         self.setCentralWidget(central)
 
-        self.view3d = RobotView(ctx)
+        # The 3D view and the plots (pyqtgraph, OpenGL: about half a second of imports
+        # and scene building) are made right after the window's first frame, so that
+        # the window is there at once; until then their docks hold a placeholder.
+        self.view3d: RobotView | None = None
+        self.plots: PlotsPanel | None = None
         self.view_dock = QDockWidget()
         self.view_dock.setObjectName("view3dDock")
-        self.view_dock.setWidget(self.view3d)
+        self.view_dock.setWidget(_placeholder(240, 240))
         self.addDockWidget(Qt.DockWidgetArea.RightDockWidgetArea, self.view_dock)
-        self.plots = PlotsPanel(ctx)
         self.plots_dock = QDockWidget()
         self.plots_dock.setObjectName("plotsDock")
-        self.plots_dock.setWidget(self.plots)
+        self.plots_dock.setWidget(_placeholder(300, 120))
         self.addDockWidget(Qt.DockWidgetArea.BottomDockWidgetArea, self.plots_dock)
+        self._views_scheduled = False
 
         self.header.alarm_clicked.connect(lambda: self.show_page("events"))
         ctx.hub.show_page.connect(self.show_page)
@@ -222,8 +238,38 @@ class MainWindow(QMainWindow):
         self.header.retranslate()
         self.banner.refresh()
         self.safety.retranslate()
-        self.view3d.retranslate()
-        self.plots.retranslate()
+        if self.view3d is not None:
+            self.view3d.retranslate()
+        if self.plots is not None:
+            self.plots.retranslate()
+
+    # ---- the 3D view and plots, made after the first frame --------------------------------
+    def ensure_views(self) -> None:
+        """Make the 3D view and the plots now if they are not made yet."""
+        if self.view3d is None:
+            from er50hmi.hmi.view3d import RobotView
+
+            self.view3d = RobotView(self.ctx)
+            self.view_dock.setWidget(self.view3d)
+        if self.plots is None:
+            from er50hmi.hmi.plots import PlotsPanel
+
+            self.plots = PlotsPanel(self.ctx)
+            self.plots_dock.setWidget(self.plots)
+
+    def _schedule_views(self, delay_ms: int) -> None:
+        if not self._views_scheduled:
+            self._views_scheduled = True
+            QTimer.singleShot(delay_ms, self.ensure_views)
+
+    def paintEvent(self, e: QPaintEvent) -> None:
+        super().paintEvent(e)
+        self._schedule_views(0)
+
+    def showEvent(self, e: QShowEvent) -> None:
+        super().showEvent(e)
+        # Where no frame is painted soon (a window shown off screen), they come anyway.
+        QTimer.singleShot(VIEWS_LATEST_MS, self.ensure_views)
 
     def changeEvent(self, e: QEvent) -> None:
         if e.type() == QEvent.Type.LanguageChange:
@@ -311,6 +357,7 @@ class MainWindow(QMainWindow):
     # ---- screenshot ----------------------------------------------------------------------
     def screenshot(self) -> QImage:
         """The window as shown, with every native GL view's framebuffer composed in."""
+        self.ensure_views()
         img = self.grab().toImage()
         p = QPainter(img)
         for w in self.findChildren(QWidget):

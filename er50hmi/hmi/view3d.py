@@ -364,6 +364,8 @@ class RobotView(QWidget):
         ctl.status_changed.connect(self._on_status)
         ctl.samples_arrived.connect(self._on_samples)
         ctx.hub.preview_path.connect(self.set_preview)
+        if ctx.hub.last_preview_path is not None:
+            self.set_preview(ctx.hub.last_preview_path)
         ctl.connection_changed.connect(lambda _c: self._show_live())
         self.retranslate()
         self._on_status(ctl.status)

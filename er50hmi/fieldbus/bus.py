@@ -9,6 +9,11 @@ Per axis, master -> drive (RxPDO): controlword, mode of operation, target
 position (counts). Drive -> master (TxPDO): statusword, position actual
 (counts), mode of operation display, error code. The arrays are preallocated
 by the bus and reused every cycle (no allocation in the cycle).
+
+Digital I/O (an EL1809/EL2809-style terminal pair on the real bus, the same on
+the simulated cell): :data:`DIGITAL_CHANNELS` inputs and as many outputs, each
+a bit mask in an ``int``. Channels are numbered from 1 as on the terminals'
+labels (DI1..DI16, DO1..DO16): channel ``n`` is bit ``n - 1``.
 """
 
 from __future__ import annotations
@@ -18,6 +23,11 @@ from typing import Protocol
 
 # CiA 402 mode of operation: cyclic synchronous position.
 MODE_CSP = 8
+# Digital inputs and outputs of the cell (each a 16-bit mask; channel n is bit n - 1).
+DIGITAL_CHANNELS = 16
+DIGITAL_MASK = (1 << DIGITAL_CHANNELS) - 1
+# Consecutive lost frames are tolerated for this long before the link counts as lost.
+DEFAULT_LOST_FRAME_WINDOW_S = 0.020
 
 
 @dataclass
@@ -27,21 +37,30 @@ class BusOutputs:
     controlword: list[int] = field(default_factory=lambda: [0] * 6)
     mode_of_operation: list[int] = field(default_factory=lambda: [MODE_CSP] * 6)
     target_position: list[int] = field(default_factory=lambda: [0] * 6)
+    # Digital outputs DO1..DO16 as a bit mask (DO n is bit n - 1).
+    digital_out: int = 0
 
 
 @dataclass
 class BusInputs:
     """Drives -> master, one entry per axis (mutated in place each cycle).
 
-    ``link_ok`` is False when the cycle's frame did not come back complete
-    (EtherCAT working counter wrong, or injected communication loss); the
-    other fields then hold the last good values.
+    ``missed_frames`` counts the consecutive cycles whose frame did not come
+    back complete (EtherCAT working counter wrong, or injected loss); 0 after
+    a good frame. While it is above 0 every other field holds the last good
+    values. Isolated misses are tolerated: ``link_ok`` turns False only when
+    the misses last longer than the bus's lost-frame window (default
+    :data:`DEFAULT_LOST_FRAME_WINDOW_S`), and ``link_error`` then names the
+    slave (axis or I/O terminal) that stopped answering.
     """
 
     statusword: list[int] = field(default_factory=lambda: [0] * 6)
     position_actual: list[int] = field(default_factory=lambda: [0] * 6)
     mode_display: list[int] = field(default_factory=lambda: [0] * 6)
     error_code: list[int] = field(default_factory=lambda: [0] * 6)
+    # Digital inputs DI1..DI16 as a bit mask (DI n is bit n - 1).
+    digital_in: int = 0
+    missed_frames: int = 0
     link_ok: bool = True
     link_error: str = ""
 

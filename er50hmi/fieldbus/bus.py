@@ -18,6 +18,8 @@ labels (DI1..DI16, DO1..DO16): channel ``n`` is bit ``n - 1``.
 
 from __future__ import annotations
 
+import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -63,6 +65,47 @@ class BusInputs:
     missed_frames: int = 0
     link_ok: bool = True
     link_error: str = ""
+
+
+class LostFrameWatch:
+    """The lost-frame rule every bus applies to its :class:`BusInputs`.
+
+    A lost frame (working counter wrong, receive timeout, injected loss) keeps
+    the last good values and counts in ``missed_frames``; the link is declared
+    lost (``link_ok`` False, ``link_error`` naming who stopped answering) only
+    when the misses have lasted longer than ``window_s``. A complete frame ends
+    the count and brings the link back. Allocation-free except at the moment
+    the link is declared lost (its message).
+    """
+
+    def __init__(self, window_s: float = DEFAULT_LOST_FRAME_WINDOW_S) -> None:
+        if (isinstance(window_s, bool) or not isinstance(window_s, int | float)
+                or not math.isfinite(window_s) or window_s < 0.0):
+            raise ValueError(f"lost-frame window must be a finite number of seconds >= 0, "
+                             f"got {window_s!r}")
+        self.window_s = float(window_s)
+        self.missed_s = 0.0
+
+    def good(self, inputs: BusInputs) -> None:
+        """A complete frame came back (its values are already in ``inputs``)."""
+        inputs.missed_frames = 0
+        self.missed_s = 0.0
+        if not inputs.link_ok:
+            inputs.link_ok = True
+            inputs.link_error = ""
+
+    def lost(self, inputs: BusInputs, dt_s: float, who: str | Callable[[], str]) -> None:
+        """This cycle's frame did not come back complete; ``who`` names the slaves
+        that did not answer (a callable is only called when the link is declared lost)."""
+        inputs.missed_frames += 1
+        self.missed_s += dt_s
+        if inputs.link_ok and self.missed_s > self.window_s + 1e-9:
+            inputs.link_ok = False
+            name = who() if callable(who) else who
+            inputs.link_error = (f"{name} stopped answering: no complete frame for "
+                                 f"{self.missed_s * 1e3:.0f} ms ({inputs.missed_frames} "
+                                 f"cycles; the lost-frame window is "
+                                 f"{self.window_s * 1e3:g} ms)")
 
 
 class DriveBus(Protocol):

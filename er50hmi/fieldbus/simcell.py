@@ -3,11 +3,15 @@
 Owns the plant: the six axis angles m (what each drive turns, axis side) live
 in the drives, and the physical joint angles are q = joints_from_axes(m), the
 wrist coupling applied here, in the mechanics, so that the controller's
-software compensation is exercised end to end. Owns the fault injections as
-well (drive fault, following error by an overpowering load, communication
-loss). Implements :class:`~er50hmi.fieldbus.bus.DriveBus` on simulated time:
-each :meth:`SimulatedBus.exchange` advances the cell by the ``dt_s`` it is
-given, so it runs in real time or as fast as the CPU allows.
+software compensation is exercised end to end. Owns the cell's digital I/O
+terminal (16 inputs the tests and the simulation set, 16 outputs the master
+writes) and the fault injections (drive fault, following error by an
+overpowering load, lost frames). Lost frames follow the rule of every bus
+(:class:`~er50hmi.fieldbus.bus.LostFrameWatch`): isolated ones are tolerated,
+a loss longer than the lost-frame window takes the link down. Implements
+:class:`~er50hmi.fieldbus.bus.DriveBus` on simulated time: each
+:meth:`SimulatedBus.exchange` advances the cell by the ``dt_s`` it is given, so
+it runs in real time or as fast as the CPU allows.
 """
 
 from __future__ import annotations
@@ -15,7 +19,14 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-from er50hmi.fieldbus.bus import BusInputs, BusOutputs
+from er50hmi.fieldbus.bus import (
+    DEFAULT_LOST_FRAME_WINDOW_S,
+    DIGITAL_CHANNELS,
+    DIGITAL_MASK,
+    BusInputs,
+    BusOutputs,
+    LostFrameWatch,
+)
 from er50hmi.fieldbus.cia402 import ERR_POWER_SECTION
 from er50hmi.fieldbus.simdrive import SimDrive, SimDriveParams
 from er50hmi.kinematics import Robot
@@ -26,10 +37,15 @@ N_AXES = 6
 # deceleration, as a multiple of the rated joint acceleration.
 MOTOR_SPEED_FACTOR = 1.5
 QUICK_STOP_DECEL_FACTOR = 2.0
-DEFAULT_WATCHDOG_CYCLES = 3
+# ASSUMPTION: the drives' communication watchdog, in cycles: 50 (100 ms at 2 ms, the
+# usual EtherCAT sync-manager watchdog; 50 ms at 1 ms). It is longer than the master's
+# lost-frame window, so the master names a loss first; the drives stop by
+# themselves only when the master is gone altogether.
+DEFAULT_WATCHDOG_CYCLES = 50
 DEFAULT_DRAG_DEG_S = 30.0
 
-COMM_LOSS_TEXT = "communication lost (injected): no process data from A1..A6"
+# Who stops answering when frames are lost (the whole segment: every slave).
+COMM_LOSS_TEXT = "A1..A6 and the I/O terminal (injected loss)"
 
 
 def drive_params(robot: Robot, axis: int, *, watchdog_cycles: int = DEFAULT_WATCHDOG_CYCLES,
@@ -60,7 +76,8 @@ class SimulatedBus:
     n_axes = N_AXES
 
     def __init__(self, robot: Robot, initial_joints_deg: Sequence[float] | None = None, *,
-                 watchdog_cycles: int = DEFAULT_WATCHDOG_CYCLES, init_cycles: int = 1) -> None:
+                 watchdog_cycles: int = DEFAULT_WATCHDOG_CYCLES, init_cycles: int = 1,
+                 lost_frame_window_s: float = DEFAULT_LOST_FRAME_WINDOW_S) -> None:
         joints = robot.model.home_deg if initial_joints_deg is None else initial_joints_deg
         if len(joints) != N_AXES:
             raise ValueError(f"initial_joints_deg must hold {N_AXES} joint angles, "
@@ -75,6 +92,10 @@ class SimulatedBus:
                                   init_cycles=init_cycles), axes[i])
             for i in range(N_AXES))
         self._inputs = BusInputs()
+        self._frames = LostFrameWatch(lost_frame_window_s)
+        # The I/O terminal: what its inputs read, and the outputs it last received.
+        self._digital_in = 0
+        self._digital_out = 0
         self._open = False
         self._lost_cycles_left: int | None = 0  # None: lost until cleared
         self.time_s = 0.0
@@ -100,16 +121,14 @@ class SimulatedBus:
             target = outputs.target_position
             for i in range(N_AXES):
                 drives[i].step(cw[i], mode[i], target[i], dt_s)
+            self._digital_out = outputs.digital_out & DIGITAL_MASK
             self._copy_feedback()
-            if not inputs.link_ok:
-                inputs.link_ok = True
-                inputs.link_error = ""
+            self._frames.good(inputs)
         else:
             for d in drives:
                 d.miss_frame(dt_s)
             # The inputs keep the last good values, as a real master's do.
-            inputs.link_ok = False
-            inputs.link_error = COMM_LOSS_TEXT
+            self._frames.lost(inputs, dt_s, COMM_LOSS_TEXT)
             if lost is not None:
                 self._lost_cycles_left = lost - 1
         self.time_s += dt_s
@@ -132,6 +151,7 @@ class SimulatedBus:
             pos[i] = d.position_actual
             mode[i] = d.mode_display
             err[i] = d.error_code
+        inputs.digital_in = self._digital_in
 
     # ---- the plant ------------------------------------------------------------------
     def plant_axes_deg(self) -> list[float]:
@@ -146,6 +166,37 @@ class SimulatedBus:
     def inputs(self) -> BusInputs:
         """The feedback as the master last received it."""
         return self._inputs
+
+    # ---- the digital I/O terminal ------------------------------------------------------
+    @property
+    def digital_outputs(self) -> int:
+        """DO1..DO16 as the terminal last received them (bit n - 1 is DO n)."""
+        return self._digital_out
+
+    @property
+    def digital_inputs(self) -> int:
+        """DI1..DI16 as the terminal reads them now (the master sees them with the
+        next complete frame)."""
+        return self._digital_in
+
+    def set_digital_input(self, channel: int, on: bool) -> None:
+        """Drive input DI ``channel`` (1..16) on or off: a sensor, the E-stop chain,
+        the enabling device, the mode key (whatever the cell maps to it)."""
+        if (isinstance(channel, bool) or not isinstance(channel, int)
+                or not 1 <= channel <= DIGITAL_CHANNELS):
+            raise ValueError(f"digital input {channel!r} does not exist: the I/O terminal has "
+                             f"DI1..DI{DIGITAL_CHANNELS}")
+        if not isinstance(on, bool):
+            raise ValueError(f"digital input DI{channel}: on must be True or False, got {on!r}")
+        bit = 1 << (channel - 1)
+        self._digital_in = (self._digital_in | bit) if on else (self._digital_in & ~bit)
+
+    def set_digital_inputs(self, mask: int) -> None:
+        """All sixteen inputs at once (bit n - 1 is DI n)."""
+        if isinstance(mask, bool) or not isinstance(mask, int) or not 0 <= mask <= DIGITAL_MASK:
+            raise ValueError(f"digital inputs: a {DIGITAL_CHANNELS}-bit mask is "
+                             f"0..{DIGITAL_MASK:#x}, got {mask!r}")
+        self._digital_in = mask
 
     # ---- fault injection ------------------------------------------------------------
     def _axis(self, axis: int) -> SimDrive:
@@ -176,8 +227,10 @@ class SimulatedBus:
     def inject_comm_loss(self, cycles: int | None = None) -> None:
         """Lose every frame for the next ``cycles`` exchanges (None: until cleared).
 
-        The master sees ``link_ok`` False with the last good inputs; the drives
-        keep their last outputs and fault with 0x8130 after their watchdog.
+        The master keeps the last good inputs and counts ``missed_frames``; once
+        the loss lasts longer than the lost-frame window it sees ``link_ok``
+        False. The drives keep their last outputs and fault with 0x8130 after
+        their watchdog.
         """
         if cycles is not None and (isinstance(cycles, bool) or not isinstance(cycles, int)
                                    or cycles < 1):

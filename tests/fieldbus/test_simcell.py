@@ -110,14 +110,38 @@ class TestCouplingInThePlant:
 
 
 class TestCommLoss:
-    def test_drives_fault_after_the_watchdog(self, cell: Master) -> None:
+    """Lost frames: isolated ones are tolerated (last good inputs, ``missed_frames``
+    counts); a loss longer than the lost-frame window (20 ms) takes the link down."""
+
+    def test_the_link_is_lost_only_after_the_window(self, cell: Master) -> None:
+        cell.enable()
+        before = list(cell.inputs.statusword)
+        cell.bus.inject_comm_loss()
+        for n in range(1, 21):  # 20 cycles of 1 ms: within the window
+            inputs = cell.cycle(Wish.ENABLED)
+            assert inputs.link_ok, f"link lost after {n} ms"
+            assert inputs.missed_frames == n
+            assert inputs.statusword == before  # the last good values
+        inputs = cell.cycle(Wish.ENABLED)
+        assert not inputs.link_ok
+        assert inputs.missed_frames == 21
+        assert COMM_LOSS_TEXT in inputs.link_error
+        assert "A1..A6" in inputs.link_error and "I/O terminal" in inputs.link_error
+        assert "21 ms" in inputs.link_error and "window is 20 ms" in inputs.link_error
+        assert cell.states() == OE  # the drives' own watchdog (50 cycles) has not run out
+        cell.bus.clear_comm_loss()
+        inputs = cell.cycle(Wish.ENABLED)
+        assert inputs.link_ok and inputs.link_error == "" and inputs.missed_frames == 0
+
+    def test_drives_fault_after_the_watchdog(self, robot: Robot) -> None:
+        cell = Master(SimulatedBus(robot, watchdog_cycles=3, lost_frame_window_s=0.0))
         cell.enable()
         before = list(cell.inputs.statusword)
         cell.bus.inject_comm_loss()
         for n in range(1, 6):
             inputs = cell.cycle(Wish.ENABLED)
-            assert not inputs.link_ok
-            assert inputs.link_error == COMM_LOSS_TEXT
+            assert not inputs.link_ok  # a window of 0: every lost frame counts
+            assert COMM_LOSS_TEXT in inputs.link_error
             assert inputs.statusword == before  # the last good values
             drives = [d.state for d in cell.bus.drives]
             if n < 3:
@@ -138,16 +162,20 @@ class TestCommLoss:
         assert cell.states() == [S.SWITCH_ON_DISABLED] * 6
         cell.enable()
 
-    def test_a_short_loss_inside_the_watchdog_is_survived(self, cell: Master) -> None:
+    def test_a_short_loss_inside_the_window_is_survived(self, cell: Master) -> None:
         cell.enable()
         cell.bus.inject_comm_loss(cycles=2)
-        assert not cell.cycle(Wish.ENABLED).link_ok
-        assert not cell.cycle(Wish.ENABLED).link_ok
-        assert cell.cycle(Wish.ENABLED).link_ok
+        first = cell.cycle(Wish.ENABLED)
+        assert first.link_ok and first.missed_frames == 1
+        second = cell.cycle(Wish.ENABLED)
+        assert second.link_ok and second.missed_frames == 2
+        back = cell.cycle(Wish.ENABLED)
+        assert back.link_ok and back.missed_frames == 0
         assert cell.states() == OE
         assert not cell.bus.comm_lost
 
-    def test_the_axes_stop_while_the_link_is_down(self, cell: Master, robot: Robot) -> None:
+    def test_the_axes_stop_while_the_link_is_down(self, robot: Robot) -> None:
+        cell = Master(SimulatedBus(robot, watchdog_cycles=3))
         cell.enable()
         k = robot.counts_per_deg
         for n in range(1, 200):
@@ -160,6 +188,11 @@ class TestCommLoss:
             cell.cycle(Wish.ENABLED)
         assert cell.bus.plant_axes_deg() == stopped
         assert all(abs(m - 10.0) < 0.1 for m in stopped)
+
+    @pytest.mark.parametrize("window", [-0.001, float("nan"), True, "20ms"])
+    def test_bad_windows_are_refused(self, robot: Robot, window: object) -> None:
+        with pytest.raises(ValueError, match="lost-frame window"):
+            SimulatedBus(robot, lost_frame_window_s=window)  # type: ignore[arg-type]
 
     @pytest.mark.parametrize("cycles", [0, -1, 2.5, True])
     def test_bad_cycle_counts_are_refused(self, robot: Robot, cycles: object) -> None:

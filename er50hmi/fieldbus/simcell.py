@@ -105,6 +105,7 @@ class SimulatedBus:
     # ---- DriveBus ---------------------------------------------------------------
     def open(self) -> BusInputs:
         self._open = True
+        self._inputs.digital_in = self._digital_in  # the first feedback is a real reading
         return self._inputs
 
     def exchange(self, outputs: BusOutputs, dt_s: float) -> BusInputs:

@@ -59,6 +59,11 @@ ID_MAX = 2**63 - 1
 FRAME_KINDS = ("tool", "user")
 RESERVED_FRAME_NAMES = ("base", "tool")
 FAULT_KINDS = ("drive_fault", "following_error", "comm_loss", "comm_restore")
+# The cell's digital inputs and outputs, numbered 1..16 as on the terminals' labels
+# (fieldbus.bus.DIGITAL_CHANNELS; a test checks the two agree).
+DIGITAL_CHANNELS = 16
+# The longest WaitInput (the program's WaitDI timeout): the Dwell limit.
+WAIT_INPUT_MAX_S = DWELL_MAX_S
 CONFIGURATIONS = (("front", "rear"), ("up", "down"), ("noflip", "flip"))
 
 SPEC_KEY = "er50hmi.spec"
@@ -417,6 +422,7 @@ TAG = Integer(-TAG_MAX, TAG_MAX)
 AXIS = Integer(1, 6, noun="axis")
 DIRECTION = OneOf((1, -1), what="+1 or -1")
 NAME = Name()
+CHANNEL = Integer(1, DIGITAL_CHANNELS, noun="digital channel")
 ID = Integer(1, ID_MAX)
 OPERATING_MODE = Member(OperatingMode)
 SPEED_MODE = Member(SpeedMode)
@@ -623,6 +629,44 @@ class Abort(Command):
 class EmergencyStop(Command):
     """Category 1: fastest deceleration within the joint limits, then drives
     disabled; latched until Reset."""
+
+
+# ---- digital I/O ---------------------------------------------------------------------
+@dataclass(frozen=True)
+class SetOutput(Command):
+    """Switch digital output DO ``channel`` (1..16) on or off, at once (not queued
+    behind motion: a program sends it after the motion before it is done).
+
+    ``program`` True: a program's ``SetDO`` (any mode; refused during an emergency
+    stop or an error stop, when the program has stopped anyway). False: an
+    operator forcing the output from the HMI, allowed in MANUAL only."""
+
+    channel: int = spec(CHANNEL)
+    on: bool = spec(Flag())
+    program: bool = spec(Flag(), default=False)
+    tag: int = spec(TAG, default=0)  # the program line
+
+
+@dataclass(frozen=True)
+class WaitInput(Command):
+    """Hold still, in order with the motion queue, until digital input DI ``channel``
+    reads ``on`` (the program's ``WaitDI``). Fails after ``timeout_s`` of worker time
+    (None: waits as long as it takes) and aborts what is queued behind it. Pause,
+    Stop, Abort and the emergency stop act on it as on a Dwell."""
+
+    channel: int = spec(CHANNEL)
+    on: bool = spec(Flag())
+    timeout_s: float | None = spec(Optional(Real(0.0, WAIT_INPUT_MAX_S, "s")), default=None)
+    tag: int = spec(TAG, default=0)
+
+
+@dataclass(frozen=True)
+class SetInput(Command):
+    """Simulated cell only: drive digital input DI ``channel`` (a sensor, or the
+    E-stop chain, enabling device or mode key where the cell maps them)."""
+
+    channel: int = spec(CHANNEL)
+    on: bool = spec(Flag())
 
 
 # ---- recording and tests -----------------------------------------------------------

@@ -232,6 +232,22 @@ class DriveSet:
                "; ".join(axis_error_text(i, self.inp.error_code[i]) for i in faulted))
         return OpOutcome.FAILED, f"reset failed: {why}"
 
+    # ---- digital I/O -------------------------------------------------------------------------
+    def set_output(self, channel: int, on: bool) -> None:
+        """DO ``channel`` (1..16) on or off with the next exchange."""
+        bit = 1 << (channel - 1)
+        out = self.out
+        out.digital_out = (out.digital_out | bit) if on else (out.digital_out & ~bit)
+
+    def set_input(self, channel: int, on: bool) -> str:
+        """Simulated cell: drive DI ``channel``; '' when done, else why not."""
+        fn = getattr(self.bus, "set_digital_input", None)
+        if not callable(fn):
+            return (f"setting an input is only possible on the simulated cell, not on the "
+                    f"{getattr(self.bus, 'name', 'bus')}")
+        fn(channel, on)
+        return ""
+
     # ---- simulated cell ---------------------------------------------------------------------
     def inject(self, kind: str, axis: int) -> str:
         """Inject a fault into the simulated cell; '' when done, else why not."""

@@ -98,6 +98,9 @@ def can_reset(s: Status) -> Verdict:
     if s.braking:
         return _no("the robot is still braking: reset when it stands still and the drives "
                    "are off")
+    if s.estop_chain == "open":
+        return _no("the emergency stop chain is open: close it (release the E-stop buttons) "
+                   "before the reset")
     if (s.group_state is GroupState.ERROR_STOP or s.estop_latched
             or any(s.drive_errors)):
         return OK
@@ -108,6 +111,9 @@ def can_set_mode(s: Status, mode: OperatingMode) -> Verdict:
     bad = _unreachable(s)
     if bad is not None:
         return bad
+    if s.mode_key:
+        return _no(f"the operating mode follows the mode key switch (at {s.mode_key}): "
+                   "turn the key")
     if s.mode is mode:
         return _no(f"already in {mode.value}")
     if s.moving or s.queued:
@@ -331,6 +337,21 @@ def can_stop_recording(s: Status) -> Verdict:
         return bad
     if not s.recording:
         return _no("not recording")
+    return OK
+
+
+def can_set_output(s: Status, program: bool) -> Verdict:
+    """A program's SetDO: any mode, not in an e-stop or error stop. An operator forcing
+    an output: MANUAL only."""
+    if program:
+        bad = _common(s)
+        return bad if bad is not None else OK
+    bad = _unreachable(s)
+    if bad is not None:
+        return bad
+    if s.mode is not OperatingMode.MANUAL:
+        return _no("outputs can be forced only in MANUAL mode (in AUTOMATIC the program "
+                   "sets them)")
     return OK
 
 

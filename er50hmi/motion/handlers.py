@@ -228,6 +228,7 @@ class CommandHandlers:
     _on_MoveL = _queue_motion
     _on_MoveC = _queue_motion
     _on_Dwell = _queue_motion
+    _on_WaitInput = _queue_motion
     _on_Home = _queue_motion
 
     def _on_Stop(self, cmd: c.Stop) -> None:
@@ -299,6 +300,22 @@ class CommandHandlers:
 
     def _on_InjectFault(self, cmd: c.InjectFault) -> None:
         why = self.drives.inject(cmd.kind, cmd.axis)
+        if why:
+            return self._reject(cmd, why)
+        self._reply(cmd, ReplyKind.DONE)
+
+    def _on_SetOutput(self, cmd: c.SetOutput) -> None:
+        v = guards.can_set_output(self._status_now(), cmd.program)
+        if not v:
+            return self._reject(cmd, v)
+        self.drives.set_output(cmd.channel, cmd.on)
+        if not cmd.program:
+            self._event(Severity.INFO, EventCode.OUTPUT,
+                        f"DO{cmd.channel} forced {'on' if cmd.on else 'off'} by the operator")
+        self._reply(cmd, ReplyKind.DONE)
+
+    def _on_SetInput(self, cmd: c.SetInput) -> None:
+        why = self.drives.set_input(cmd.channel, cmd.on)
         if why:
             return self._reject(cmd, why)
         self._reply(cmd, ReplyKind.DONE)

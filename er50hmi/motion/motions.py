@@ -12,7 +12,7 @@ per cycle; planning happened before (``planner``).
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -60,6 +60,9 @@ class Motion:
 
     kind = "motion"
     continuous = False  # ContinuousMotion (jog) rather than DiscreteMotion
+    # Set when the motion ends unfulfilled without an error stop (a WaitInput's
+    # timeout): the worker aborts the queue behind it and fails it with this reason.
+    timed_out = ""
 
     def __init__(self, command_id: int, tag: int = 0) -> None:
         self.id = command_id
@@ -205,6 +208,45 @@ class DwellMotion(Motion):
     @property
     def progress(self) -> float:
         return 1.0 if self.total == 0 else 1.0 - max(0.0, self.left) / self.total
+
+
+class WaitInputMotion(Motion):
+    """WaitInput: hold still until a digital input reads the wished state, or fail
+    after the timeout (worker time). Halted (paused), it neither counts nor ends."""
+
+    kind = "WaitInput"
+
+    def __init__(self, command_id: int, channel: int, on: bool, timeout_s: float | None,
+                 dt_s: float, read_inputs: Callable[[], int], tag: int = 0) -> None:
+        super().__init__(command_id, tag)
+        self.channel = channel
+        self.on = on
+        self.mask = 1 << (channel - 1)
+        self.want = self.mask if on else 0
+        self.timeout_s = timeout_s
+        self.waited_s = 0.0
+        self.dt = dt_s
+        self.read_inputs = read_inputs
+
+    def step(self, q_prev: Joints) -> Joints:
+        if self.halted or self.done or self.timed_out:
+            return q_prev
+        if self.read_inputs() & self.mask == self.want:
+            self.done = True
+            return q_prev
+        self.waited_s += self.dt
+        t = self.timeout_s
+        if t is not None and self.waited_s >= t - 1e-9:
+            self.timed_out = (f"DI{self.channel} did not turn {'on' if self.on else 'off'} "
+                              f"within {t:g} s")
+        return q_prev
+
+    @property
+    def progress(self) -> float:
+        if self.done:
+            return 1.0
+        t = self.timeout_s
+        return 0.0 if not t else min(1.0, self.waited_s / t)
 
 
 def _tcp_rate_caps(robot: Robot, q: Joints, tool: np.ndarray | None, axis: int) -> float:

@@ -19,7 +19,13 @@ import numpy as np
 
 from er50hmi.kinematics.robot import Robot
 from er50hmi.motion import commands as c
-from er50hmi.motion.motions import CartesianMotion, DwellMotion, JointLineMotion, Motion
+from er50hmi.motion.motions import (
+    CartesianMotion,
+    DwellMotion,
+    JointLineMotion,
+    Motion,
+    WaitInputMotion,
+)
 from er50hmi.motion.path import ArcPath, LinePath, PathError
 from er50hmi.motion.planner import (
     CartesianPlan,
@@ -32,7 +38,7 @@ from er50hmi.motion.planner import (
 from er50hmi.motion.status import Reply, ReplyKind
 
 Joints = tuple[float, ...]
-PLANNED_COMMANDS = (c.MoveJ, c.MoveL, c.MoveC, c.Dwell, c.Home)
+PLANNED_COMMANDS = (c.MoveJ, c.MoveL, c.MoveC, c.Dwell, c.WaitInput, c.Home)
 
 
 @dataclass
@@ -69,6 +75,8 @@ class PlanScheduler:
         self.planning: deque[PendingPlan] = deque()
         self.queue: deque[QueuedMotion] = deque()
         self.plan_end_q: Joints | None = None
+        # The digital inputs now (the worker sets it to read its bus inputs).
+        self.read_inputs: Callable[[], int] = lambda: 0
 
     @property
     def busy(self) -> bool:
@@ -134,6 +142,8 @@ class PlanScheduler:
         robot = self.robot
         if isinstance(cmd, c.Dwell):
             return _const(cmd.seconds)
+        if isinstance(cmd, c.WaitInput):
+            return _const(cmd)
         if isinstance(cmd, c.Home):
             return plan_movej(ctx, q0, robot.model.home_deg, cmd.speed_percent)
         if isinstance(cmd, c.MoveJ):
@@ -186,6 +196,11 @@ class PlanScheduler:
         elif isinstance(plan, CartesianPlan):
             motion = CartesianMotion(cmd.id, plan, self.robot, tool, self.dt, tag)
             end = plan.q1
+        elif isinstance(plan, c.WaitInput):
+            motion = WaitInputMotion(cmd.id, plan.channel, plan.on,
+                                     None if plan.timeout_s is None else float(plan.timeout_s),
+                                     self.dt, self.read_inputs, tag)
+            end = p.q_start if p.q_start is not None else cmd_q
         else:
             motion = DwellMotion(cmd.id, float(plan), self.dt, tag)
             end = p.q_start if p.q_start is not None else cmd_q

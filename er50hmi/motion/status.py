@@ -65,6 +65,7 @@ class ErrorKind(Enum):
     JOINT_SPEED = "joint_speed"            # safety monitor: a joint commanded too fast
     MANUAL_SPEED = "manual_speed"          # safety monitor: TCP/flange above the MANUAL cap
     MOTION = "motion"                      # the active motion could not go on
+    SAFETY_INPUT = "safety_input"          # enabling device pushed through, mode key turned
     INTERNAL = "internal"                  # a bug in the controller: braked, see the event
 
 
@@ -87,6 +88,8 @@ class EventCode(StrEnum):
     INTERNAL_ERROR = "internal_error"      # an exception in the cycle, with its traceback
     ILLEGAL_TRANSITION = "illegal_transition"
     RECORDING = "recording"                # the recording stopped by itself (disk full, ...)
+    SAFETY_INPUT = "safety_input"          # an E-stop chain, enabling device or mode key change
+    OUTPUT = "output"                      # a digital output forced by the operator
     WORKER_CRASH = "worker_crash"          # the last resort: the cycle itself ended
 
 
@@ -183,6 +186,23 @@ class Status:
     cycle: CycleInfo = field(default_factory=CycleInfo)
     controller_lost: bool = False
     controller_not_responding: bool = False
+    # Digital I/O as the bus last delivered it: bit n - 1 is DI n / DO n (1..16).
+    digital_in: int = 0
+    digital_out: int = 0
+    digital_channels: int = 16
+    missed_frames: int = 0          # consecutive lost bus frames now (0: the last came back)
+    # The safety inputs where the cell maps them ("" = not mapped; motion/safety_inputs.py):
+    estop_chain: str = ""           # "closed" | "open"
+    enabling_device: str = ""       # "released" | "middle" | "panic" | "discrepancy"
+    mode_key: str = ""              # "MANUAL" | "AUTOMATIC"
+
+    def input_on(self, channel: int) -> bool:
+        """Digital input DI ``channel`` (1..16) is on."""
+        return bool(self.digital_in >> (channel - 1) & 1)
+
+    def output_on(self, channel: int) -> bool:
+        """Digital output DO ``channel`` (1..16) is on."""
+        return bool(self.digital_out >> (channel - 1) & 1)
 
     @property
     def moving(self) -> bool:

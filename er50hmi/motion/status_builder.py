@@ -11,6 +11,7 @@ from __future__ import annotations
 from dataclasses import replace
 from typing import TYPE_CHECKING
 
+from er50hmi.fieldbus.bus import DIGITAL_CHANNELS
 from er50hmi.fieldbus.cia402 import error_text
 from er50hmi.kinematics.orientation import matrix_to_pose
 from er50hmi.kinematics.robot import SingularityDistances
@@ -94,7 +95,7 @@ def build_status(w: MotionWorker) -> Status:
         mode=w.mode, speed_mode=w.speed_mode, override_percent=w.override * 100,
         frame=frames.frame_name, tool=frames.tool_name,
         frames=frames.frame_names, tools=tuple(frames.tools), frame_poses=frames.poses(),
-        lease_alive=w.watch.lease_alive(w.t), active_command=active,
+        lease_alive=w._lease_alive(), active_command=active,
         active_id=m.id if m is not None else 0, active_tag=m.tag if m is not None else 0,
         progress=m.progress if m is not None else 0.0,
         queued=len(w.plans), last_id=w.last_id,
@@ -104,4 +105,8 @@ def build_status(w: MotionWorker) -> Status:
         joint_min_deg=robot.model.min_deg, joint_max_deg=robot.model.max_deg,
         error_kind=w.error_kind, compensation=drives.compensation,
         recording=w.recorder.path, cycle=cycle_info(w),
+        digital_in=drives.inp.digital_in, digital_out=drives.out.digital_out,
+        digital_channels=DIGITAL_CHANNELS, missed_frames=drives.inp.missed_frames,
+        estop_chain=w.estop_chain, enabling_device=w.enabling,
+        mode_key=w.mode_key.value if w.mode_key is not None else "",
     )

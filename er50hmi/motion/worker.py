@@ -2,7 +2,7 @@
 
 Each cycle:
 
-    commands -> faults and watchdogs -> power / reset / shutdown progress ->
+    commands -> safety inputs -> faults and watchdogs -> power / reset / shutdown progress ->
     trajectory step -> safety monitor -> write setpoints -> bus exchange ->
     record -> publish status -> plan in the slack.
 
@@ -32,7 +32,7 @@ import threading
 import time
 import traceback
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import Any, Protocol
 
 import numpy as np
@@ -61,6 +61,13 @@ from er50hmi.motion.plcopen import (
 from er50hmi.motion.recorder import Recorder
 from er50hmi.motion.rt import CycleStats, GcGuard, Ticker
 from er50hmi.motion.safety import SafetyMonitor
+from er50hmi.motion.safety_inputs import (
+    CHAIN_OPEN,
+    ENABLING_MIDDLE,
+    ENABLING_PANIC,
+    SafetyInputMap,
+    SafetyInputs,
+)
 from er50hmi.motion.samples import SampleRing, capacity_for
 from er50hmi.motion.scheduler import PlannerBug, PlanScheduler
 from er50hmi.motion.speeds import MANUAL_PLAN_SHARE
@@ -130,6 +137,8 @@ class WorkerConfig:
     # Busy-wait this long before each deadline (see rt.Ticker); 0 = sleep all the way.
     spin_s: float = 0.0
     mode: c.OperatingMode = c.OperatingMode.MANUAL
+    # Which digital inputs carry the E-stop chain, the enabling device, the mode key.
+    safety_inputs: SafetyInputMap = field(default_factory=SafetyInputMap)
 
 
 class MotionWorker(CommandHandlers, threading.Thread):
@@ -156,6 +165,7 @@ class MotionWorker(CommandHandlers, threading.Thread):
         self.watch = Watchdogs(config.heartbeat, config.heartbeat_timeout_s)
         self.frames = FrameSet(robot)
         self.plans = PlanScheduler(robot, self.dt, self._emit)
+        self.plans.read_inputs = self._digital_in
         self.recorder = Recorder(lambda q: robot.poses_batch(q, self.frames.tool),
                                  clock=lambda: self.t)
         self.samples = samples if samples is not None else SampleRing(
@@ -192,12 +202,27 @@ class MotionWorker(CommandHandlers, threading.Thread):
         self.shutdown_op: ShutdownOp | None = None
         self.stop_waiters: list[Waiter] = []
         self.pause_waiters: list[Waiter] = []
+        # The safety inputs as last decoded ("" / None: not mapped).
+        self.safety_in = SafetyInputs(config.safety_inputs)
+        self.estop_chain = ""
+        self.enabling = ""
+        self.mode_key: c.OperatingMode | None = None
+        self._seen_di = -1
         self.latest: Status = Status()
         self._outgoing: list[Reply | Event] = []
         self._last_internal: tuple[str, float] = ("", -1e9)
         self._handlers: dict[type, Callable[[Any], None]] = {
             cls: getattr(self, "_on_" + cls.__name__)
             for cls in c.Command.__subclasses__() if hasattr(self, "_on_" + cls.__name__)}
+
+    def use_safety_inputs(self, mapping: SafetyInputMap) -> None:
+        """Map the safety inputs (before :meth:`start`; raises ValueError naming a bad
+        channel). The cell normally passes them in ``WorkerConfig.safety_inputs``."""
+        self.safety_in = SafetyInputs(mapping)
+        self._seen_di = -1
+
+    def _digital_in(self) -> int:
+        return self.drives.inp.digital_in
 
     @property
     def bus(self) -> DriveBus:
@@ -254,10 +279,23 @@ class MotionWorker(CommandHandlers, threading.Thread):
             self.pause_reason = why
         self.paused = True
 
+    def _lease_alive(self) -> bool:
+        """The hold-to-run lease lives and, where one is mapped, the enabling device
+        is in its middle position: MANUAL motion may go on."""
+        return self.watch.lease_alive(self.t) and self.enabling in ("", ENABLING_MIDDLE)
+
     def _needs_lease(self) -> str:
-        if self.mode is c.OperatingMode.MANUAL and not self.watch.lease_alive(self.t):
+        if self.mode is c.OperatingMode.MANUAL and not self._lease_alive():
+            if self.enabling not in ("", ENABLING_MIDDLE):
+                return (f"MANUAL mode: hold the {self.safety_in.describe('enabling')} in its "
+                        f"middle position (it is {self.enabling})")
             return "MANUAL mode: hold the enabling (hold-to-run) button"
         return ""
+
+    def _released_text(self) -> str:
+        if self.enabling not in ("", ENABLING_MIDDLE):
+            return f"enabling device {self.enabling}"
+        return "hold-to-run released"
 
     def _manual_cap(self) -> float | None:
         if self.mode is c.OperatingMode.MANUAL:
@@ -384,6 +422,7 @@ class MotionWorker(CommandHandlers, threading.Thread):
         for cmd in cmds:
             # A failing handler brakes the robot; the other commands still get answers.
             self._guarded(f"the {type(cmd).__name__} command", self._dispatch, cmd)
+        self._check_safety_inputs()
         self._check_faults()
         self._check_watchdogs()
         self._progress_power()
@@ -623,20 +662,66 @@ class MotionWorker(CommandHandlers, threading.Thread):
             return  # nothing is on: nothing to stop
         self._error_stop(fault.kind, fault.message)
 
+    def _check_safety_inputs(self) -> None:
+        """Act on a change of the mapped safety inputs (nothing to do when none is
+        mapped or the inputs did not change: a compare per cycle)."""
+        si = self.safety_in
+        if not si.any_mapped:
+            return
+        di = self.drives.inp.digital_in
+        if di == self._seen_di:
+            return
+        self._seen_di = di
+        chain = si.chain(di)
+        if chain != self.estop_chain:
+            was = self.estop_chain
+            self.estop_chain = chain
+            if chain == CHAIN_OPEN:
+                # The same category-1 stop as the button, latched until Reset.
+                self._error_stop(ErrorKind.EMERGENCY_STOP,
+                                 f"emergency stop: the {si.describe('estop_chain')} is open")
+            elif was:
+                self._event(Severity.INFO, EventCode.SAFETY_INPUT,
+                            f"the {si.describe('estop_chain')} is closed again: reset to go on")
+        enabling = si.enabling(di)
+        if enabling != self.enabling:
+            self.enabling = enabling
+            manual = self.mode is c.OperatingMode.MANUAL
+            if (enabling == ENABLING_PANIC and manual
+                    and (self.motion is not None or self.plans.busy)):
+                self._error_stop(ErrorKind.SAFETY_INPUT,
+                                 f"the {si.describe('enabling')} was pushed through (panic "
+                                 "position): stopped")
+            elif manual:
+                self._event(Severity.INFO, EventCode.SAFETY_INPUT,
+                            f"{si.describe('enabling')}: {enabling}")
+        key = si.mode_key(di)
+        self.mode_key = key
+        if key is not None and key is not self.mode:
+            if self.motion is not None or self.plans.busy:
+                self._error_stop(ErrorKind.SAFETY_INPUT,
+                                 f"the {si.describe('mode_key')} was turned to {key.value} "
+                                 "while the robot moved: stopped")
+            self.mode = key
+            self.watch.drop_lease()
+            self._event(Severity.INFO, EventCode.MODE,
+                        f"operating mode {key.value} (set by the {si.describe('mode_key')})")
+
     def _check_watchdogs(self) -> None:
         m = self.motion
-        lease_alive = self.watch.lease_alive(self.t)
+        lease_alive = self._lease_alive()
         if m is not None and m.continuous and not lease_alive:
             if not m.released:
                 m.release()
                 self._event(Severity.WARNING, EventCode.LEASE,
-                            "hold-to-run released: jog stopping")
+                            f"{self._released_text()}: jog stopping")
         elif (m is not None and self.mode is c.OperatingMode.MANUAL and not lease_alive
               and not m.halted):
             m.halt()
             self._pause(PauseReason.LEASE)
             self._event(Severity.WARNING, EventCode.LEASE,
-                        "hold-to-run released: motion paused on its path (resume to continue)")
+                        f"{self._released_text()}: motion paused on its path (resume to "
+                        "continue)")
         if self.watch.client_newly_lost():
             # The client stopped watching: MANUAL as a lease lapse, AUTOMATIC a pause
             # on the path (category 2) that only an explicit Resume ends.
@@ -713,6 +798,9 @@ class MotionWorker(CommandHandlers, threading.Thread):
         if m.failed:
             self._error_stop(ErrorKind.MOTION, m.failed)
             return q_prev
+        if m.timed_out and not m.abort_reason:
+            # A wait that ran out: not an error stop; what is queued behind it ends too.
+            self._abort_all(m.timed_out, keep_active=True)
         if m.abort_reason and m.standstill:
             self._finish_motion(failed=m.abort_reason)
         elif m.done:

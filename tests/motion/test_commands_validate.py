@@ -81,6 +81,9 @@ WELL_FORMED: list[c.Command] = [
     c.StopRecording(), c.InjectFault(kind="drive_fault", axis=3),
     c.InjectFault(kind="comm_restore"), c.SetCompensation(enabled=False),
     c.ResetCycleStats(), c.Shutdown(),
+    c.SetOutput(channel=1, on=True), c.SetOutput(channel=16, on=False, program=True, tag=3),
+    c.WaitInput(channel=2, on=True), c.WaitInput(channel=16, on=False, timeout_s=0.5, tag=9),
+    c.SetInput(channel=5, on=True),
 ]
 
 

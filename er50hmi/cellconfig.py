@@ -466,6 +466,17 @@ def load_cell_config(folder: str | os.PathLike[str], gear_ratio: Sequence[float]
     return parse_cell_config(data, str(path), gear_ratio, counts_per_rev)
 
 
+def peek_cell_file(folder: str | os.PathLike[str]) -> dict[str, Any]:
+    """The top-level keys of the folder's ``cell.toml`` as written ({} when there is none
+    or it is not TOML); never raises. For defaults only: :func:`load_cell_config` checks."""
+    try:
+        data = (Path(folder) / CELL_FILE).read_bytes()[:MAX_FILE_BYTES]
+        doc = tomllib.loads(data.decode("utf-8").removeprefix("\ufeff"))
+    except (OSError, ValueError):
+        return {}
+    return {k: v for k, v in doc.items() if not isinstance(v, (dict, list))}
+
+
 # ---- writing -------------------------------------------------------------------------------
 def _hex(v: int) -> str:
     return f"0x{v:08X}"

@@ -1,9 +1,11 @@
 """The one entry point: ``er50hmi`` (GUI by default) and its headless commands.
 
 Sub-commands: ``kin`` (forward/inverse kinematics), ``check`` (compile
-programs), ``run`` (run a program on the simulated cell), ``programs`` (the
-programs folder), ``points`` (teach points of a program file) and ``frames``
-(tool and user frames of the cell folder). Each command's
+programs), ``run`` (run a program on the simulated cell, or on the real one
+with ``--bus soem``), ``programs`` (the programs folder), ``points`` (teach
+points of a program file), ``frames`` (tool and user frames of the cell
+folder) and ``master`` (record the drives' offsets at the mechanical zero
+marks into the cell folder's ``cell.toml``). Each command's
 module is imported only when that command runs, so a headless command never
 loads Qt.
 
@@ -58,8 +60,8 @@ _NEGATIVE_NUMBER = re.compile(
 
 
 # The HMI's choices, spelled here so that the parser never imports Qt (a test checks
-# that they match er50hmi.hmi.pages.PAGE_KEYS and er50hmi.hmi.i18n.LANGUAGES).
-BUSES = ("sim",)
+# that they match er50hmi.hmi.pages.PAGE_KEYS and er50hmi.hmi.i18n.LANGUAGES). The bus
+# choices are er50hmi.app.BUSES.
 LANGS = ("en", "zh_CN")
 PAGES = ("teach", "jog-joint", "jog-cartesian", "program", "frames", "settings", "events")
 PERIOD_MS_RANGE = (0.5, 20.0)
@@ -149,7 +151,18 @@ def _option_parents() -> list[argparse.ArgumentParser]:
     return [robot, folder]
 
 
+def _bus_options(p: Any, buses: Sequence[str], what: str) -> None:
+    p.add_argument("--bus", choices=buses, default=None,
+                   help=f"drive bus for {what}: sim = the simulated ER50 cell, soem = "
+                        "EtherCAT to the real cell (cell.toml); default: cell.toml's bus, "
+                        "else sim")
+    p.add_argument("--ifname", metavar="IF", default=None,
+                   help="soem: the network interface of the EtherCAT segment, e.g. eth1 "
+                        "(default: cell.toml's ifname)")
+
+
 def _parser() -> argparse.ArgumentParser:
+    from er50hmi.app import BUSES
     from er50hmi.paths import default_cell_dir
     from er50hmi.program.cli_files import PROGRAM_RULE
     from er50hmi.program.files import default_programs_dir
@@ -171,10 +184,9 @@ def _parser() -> argparse.ArgumentParser:
                    help=f"cell folder: tool and user frames that check, run and frames use "
                         f"(default: {default_cell_dir()})")
     hmi = p.add_argument_group("the HMI (no command)")
-    hmi.add_argument("--bus", choices=BUSES, default=None,
-                     help="drive bus: sim = the simulated ER50 cell (default)")
+    _bus_options(hmi, BUSES, "the HMI")
     hmi.add_argument("--period-ms", type=float, default=None, metavar="MS",
-                     help="motion cycle period in ms (default 2)")
+                     help="motion cycle period in ms (default: cell.toml's cycle_ms, else 2)")
     hmi.add_argument("--lang", choices=LANGS, default=None,
                      help="language (default: the setting, else the system's)")
     hmi.add_argument("--page", choices=PAGES, default=None,
@@ -227,8 +239,26 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--plot", metavar="IMAGE",
                      help="write a 3D plot of the TCP path (.png, .pdf, .svg, ...) and print "
                           "the accuracy figures")
-    run.add_argument("--period-ms", type=_period, default=2.0, metavar="MS",
-                     help="cycle period, 1..8 ms (default 2)")
+    run.add_argument("--period-ms", type=_period, default=None, metavar="MS",
+                     help="cycle period, 1..8 ms (default: cell.toml's cycle_ms, else 2)")
+    _bus_options(run, BUSES, "the run")
+
+    mst = sub.add_parser(
+        "master", parents=common,
+        help="record the drives' position offsets with the robot at its mechanical zero "
+             "marks (real cell, cell.toml)",
+        description="Mastering: with every joint at its mechanical zero mark, the raw "
+                    "position each absolute encoder reports becomes that axis's "
+                    "offset_counts in the cell folder's cell.toml (the previous file is "
+                    "kept as cell.toml.bak). Brings the EtherCAT bus up with the drives "
+                    "disabled, and is refused unless the robot is powered off or at "
+                    "standstill. Restart the HMI afterwards: the bus reads the offsets when "
+                    "it starts.")
+    mst.add_argument("--ifname", metavar="IF", default=None,
+                     help="the network interface of the EtherCAT segment (default: "
+                          "cell.toml's ifname)")
+    mst.add_argument("--yes", action="store_true",
+                     help="the robot is at its zero marks: do not ask")
 
     _programs_parsers(sub, common)
     _points_parsers(sub, common, PROGRAM_RULE)
@@ -419,7 +449,7 @@ def _cmd_check(args: argparse.Namespace, robot: Robot) -> int:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from er50hmi.app import CellChoice, plan_cell
+    from er50hmi.app import CellChoice, cell_defaults, plan_cell
     from er50hmi.kinematics import RobotFileError
     from er50hmi.program.cli_files import locate_program
     from er50hmi.program.files import ProgramFileError
@@ -430,14 +460,27 @@ def _cmd_run(args: argparse.Namespace) -> int:
     except ProgramFileError as exc:
         print(f"er50hmi run: {exc}", file=sys.stderr)
         return 1
+    defaults = cell_defaults(args.cell_dir)
+    bus = args.bus or defaults.bus
+    if bus == "soem" and args.fast:
+        print("er50hmi run: --fast runs on simulated time, the EtherCAT bus in real time: "
+              "leave out --fast, or use --bus sim; nothing was moved", file=sys.stderr)
+        return EXIT_USAGE
+    period_s = args.period_ms / 1000.0 if args.period_ms is not None else defaults.period_s
     try:
-        plan = plan_cell(CellChoice(robot_file=args.robot, cell_dir=args.cell_dir,
-                                    period_s=args.period_ms / 1000.0))
+        plan = plan_cell(CellChoice(robot_file=args.robot, cell_dir=args.cell_dir, bus=bus,
+                                    period_s=period_s, ifname=args.ifname))
     except (RobotFileError, ValueError) as exc:
         print(f"er50hmi run: {exc}; nothing was moved", file=sys.stderr)
         return 1
-    return run_program(str(path), plan, fast=args.fast, record=args.record,
-                       report_md=args.report, plot_png=args.plot).exit_code
+    from er50hmi.motion.cell import ControllerLost
+
+    try:
+        return run_program(str(path), plan, fast=args.fast, record=args.record,
+                           report_md=args.report, plot_png=args.plot).exit_code
+    except ControllerLost as exc:   # the bus did not come up (EtherCAT): say why
+        print(f"er50hmi run: {exc}; nothing was moved", file=sys.stderr)
+        return 1
 
 
 def _load_robot(path: str | None) -> Robot | None:
@@ -487,15 +530,73 @@ def _dispatch(argv: Sequence[str] | None) -> int:
         return points_main(args, robot=robot)
     if command == "run":
         return _cmd_run(args)
+    if command == "master":
+        return _cmd_master(args)
     return _cmd_hmi(args)
+
+
+def _cmd_master(args: argparse.Namespace) -> int:
+    """Mastering on the real cell: bus up with the drives disabled, refuse unless still,
+    record and save the offsets."""
+    from er50hmi.app import CellChoice, cell_defaults, plan_cell
+    from er50hmi.kinematics import RobotFileError
+    from er50hmi.mastering import MasteringError, describe, master_cell
+    from er50hmi.motion.cell import ControllerLost
+
+    defaults = cell_defaults(args.cell_dir)
+    try:
+        plan = plan_cell(CellChoice(robot_file=args.robot, cell_dir=args.cell_dir,
+                                    bus="soem", period_s=defaults.period_s,
+                                    ifname=args.ifname))
+    except (RobotFileError, ValueError) as exc:
+        print(f"er50hmi master: {exc}; nothing was saved", file=sys.stderr)
+        return 1
+    for problem in plan.problems:
+        print(f"er50hmi master: warning: {problem}", file=sys.stderr)
+    if not args.yes:
+        if not sys.stdin.isatty():
+            print("er50hmi master: put every joint at its mechanical zero mark, then run "
+                  "again with --yes (no terminal to ask); nothing was saved", file=sys.stderr)
+            return 1
+        answer = input("Is every joint at its mechanical zero mark? Type yes to record the "
+                       "offsets: ")
+        if answer.strip().lower() != "yes":
+            print("er50hmi master: not confirmed; nothing was saved", file=sys.stderr)
+            return 1
+    assert plan.bus_config is not None
+    try:
+        with plan.cell(transport="thread") as cell:
+            # Two snapshots 0.2 s apart: the actual velocity is the cycle's, the pause lets a
+            # drive that is still settling show it.
+            cell.keep_alive(0.2)
+            status = cell.status()
+            saved = master_cell(status, plan.robot, plan.bus_config,
+                                _cell_folder(args.cell_dir))
+    except ControllerLost as exc:
+        print(f"er50hmi master: {exc}; nothing was saved", file=sys.stderr)
+        return 1
+    except (MasteringError, OSError) as exc:
+        print(f"er50hmi master: {exc}; nothing was saved", file=sys.stderr)
+        return 1
+    for line in describe(saved, status.joints_deg):
+        print(line)
+    print("restart er50hmi: the bus reads the offsets when it starts")
+    return 0
+
+
+def _cell_folder(cell_dir: str | None) -> Any:
+    from er50hmi.cellfolder import CellFolder
+
+    return CellFolder(cell_dir).path
 
 
 def _cmd_hmi(args: argparse.Namespace) -> int:
     """No command: the HMI window (or its screenshot)."""
-    from er50hmi.app import CellChoice
+    from er50hmi.app import CellChoice, cell_defaults
     from er50hmi.hmi.main import HmiOptions, run
 
-    period_ms = 2.0 if args.period_ms is None else args.period_ms
+    defaults = cell_defaults(args.cell_dir)
+    period_ms = defaults.period_s * 1000.0 if args.period_ms is None else args.period_ms
     lo, hi = PERIOD_MS_RANGE
     if not (math.isfinite(period_ms) and lo <= period_ms <= hi):
         print(f"er50hmi: --period-ms {period_ms:g}: must be {lo:g}..{hi:g} ms",
@@ -508,7 +609,18 @@ def _cmd_hmi(args: argparse.Namespace) -> int:
                   f"writable", file=sys.stderr)
             return 1
     choice = CellChoice(robot_file=args.robot, cell_dir=args.cell_dir,
-                        bus=args.bus or "sim", period_s=period_ms / 1000.0)
+                        bus=args.bus or defaults.bus, period_s=period_ms / 1000.0,
+                        ifname=args.ifname)
+    if choice.bus == "soem":
+        # cell.toml and the interface are checked before any window opens.
+        from er50hmi.app import plan_cell
+        from er50hmi.kinematics import RobotFileError
+
+        try:
+            plan_cell(choice)
+        except (RobotFileError, ValueError) as exc:
+            print(f"er50hmi: {exc}", file=sys.stderr)
+            return 1
     return run(HmiOptions(choice=choice, programs_dir=args.dir, lang=args.lang or "",
                           page=args.page or "", screenshot=args.screenshot,
                           bus_from_command_line=args.bus is not None))

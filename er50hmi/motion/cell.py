@@ -70,6 +70,14 @@ class CellConfig:
     frames: tuple[tuple[str, str, tuple[float, ...]], ...] = ()
     tool: str = ""
     frame: str = ""
+    # The EtherCAT bus (bus "soem"): the network interface, and the real cell's parsed
+    # configuration (er50hmi.cellconfig.CellConfig, frozen and picklable; None: the
+    # documented defaults). Typed Any: the client side never imports the fieldbus.
+    ifname: str = ""
+    bus_config: Any = None
+
+
+BUS_KINDS = ("sim", "soem")
 
 
 def _motion_side() -> Any:
@@ -133,18 +141,32 @@ class Cell:
                  samples_history_s: float = 60.0, heartbeat_timeout_s: float = 0.5,
                  not_responding_s: float = 0.3,
                  frames: Sequence[tuple[str, str, Sequence[float]]] = (),
-                 tool: str = "", frame: str = "") -> None:
+                 tool: str = "", frame: str = "", ifname: str = "",
+                 bus_config: Any = None) -> None:
         if transport not in ("thread", "process"):
             raise ValueError(f"transport must be 'thread' or 'process', not {transport!r}")
         if transport == "process" and sim_time:
             raise ValueError("simulated time runs in-process: use transport='thread'")
+        if bus not in BUS_KINDS:
+            raise ValueError(f"unknown bus {bus!r}: 'sim' (the simulated ER50 cell) or "
+                             "'soem' (EtherCAT through pysoem)")
+        if bus == "soem":
+            if sim_time:
+                raise ValueError("the EtherCAT bus runs in real time: sim_time needs "
+                                 "bus='sim'")
+            if initial_joints_deg:
+                raise ValueError("initial_joints_deg is for the simulated cell: on the "
+                                 "EtherCAT bus the robot is where its encoders say")
+            if not (ifname or getattr(bus_config, "ifname", "")):
+                raise ValueError("bus='soem' needs the network interface: ifname='eth1' "
+                                 "(or a bus_config that names it)")
         self.transport = transport
         self.config = CellConfig(period_s, sim_time, robot_file,
                                  tuple(initial_joints_deg) if initial_joints_deg else None,
                                  mode, realtime, bus, samples_history_s,
                                  heartbeat_timeout_s, not_responding_s,
                                  tuple((k, n, tuple(float(v) for v in p)) for k, n, p in frames),
-                                 tool, frame)
+                                 tool, frame, ifname=ifname, bus_config=bus_config)
         # Replies by command id, the newest REPLY_MEMORY ids (a cell runs for weeks).
         self._replies: OrderedDict[int, list[Reply]] = OrderedDict()
         self._cond = threading.Condition()

@@ -20,13 +20,28 @@ from er50hmi.motion.status import Event, EventCode, Severity, Status
 
 
 def build_bus(cfg: CellConfig, robot: Any) -> Any:
-    """The drive bus the configuration names."""
-    from er50hmi.fieldbus.simcell import SimulatedBus
+    """The drive bus the configuration names, open: for EtherCAT the whole bring-up (scan,
+    identities, mapping, OP) runs here, before the worker's first cycle, so that a failure
+    is the start-up's reason (the client raises it from ``start()``)."""
+    if cfg.bus == "sim":
+        from er50hmi.fieldbus.simcell import SimulatedBus
 
-    if cfg.bus != "sim":
-        raise ValueError(f"unknown bus {cfg.bus!r}: only 'sim' (the simulated ER50 cell) "
-                         "is available")
-    return SimulatedBus(robot, cfg.initial_joints_deg)
+        return SimulatedBus(robot, cfg.initial_joints_deg)
+    if cfg.bus == "soem":
+        from dataclasses import replace
+
+        from er50hmi.cellconfig import default_config
+        from er50hmi.fieldbus.soem import SoemBus
+
+        m = robot.model
+        bus_cfg = cfg.bus_config or default_config(m.gear_ratio, m.encoder_counts_per_rev)
+        # The bus's cycle (SYNC0, receive timeout) is the worker's.
+        bus = SoemBus(replace(bus_cfg, cycle_s=cfg.period_s), robot.counts_per_deg,
+                      ifname=cfg.ifname or bus_cfg.ifname)
+        bus.open()
+        return bus
+    raise ValueError(f"unknown bus {cfg.bus!r}: 'sim' (the simulated ER50 cell) or 'soem' "
+                     "(EtherCAT through pysoem)")
 
 
 class _ProcessPort(_QueuePort):
@@ -44,10 +59,20 @@ class _ProcessPort(_QueuePort):
 def build_worker(cfg: CellConfig, port: Any, realtime: tuple[bool, str],
                   heartbeat: bool, samples: Any = None, stops: Any = None) -> Any:
     from er50hmi.kinematics import load_robot
-    from er50hmi.motion.worker import MotionWorker, WorkerConfig
 
     robot = load_robot(cfg.robot_file)
     bus = build_bus(cfg, robot)
+    try:
+        return _worker_on(bus, robot, cfg, port, realtime, heartbeat, samples, stops)
+    except BaseException:
+        bus.close()   # a real bus leaves OP and frees its interface
+        raise
+
+
+def _worker_on(bus: Any, robot: Any, cfg: CellConfig, port: Any, realtime: tuple[bool, str],
+               heartbeat: bool, samples: Any, stops: Any) -> Any:
+    from er50hmi.motion.worker import MotionWorker, WorkerConfig
+
     publish_every = 2 if cfg.sim_time is False else 5
     if heartbeat:
         publish_every = max(1, round(0.01 / cfg.period_s))

@@ -51,17 +51,17 @@ DEFAULT_LOST_WINDOW_MS = 20.0
 # Linux interface names are at most 15 bytes (IFNAMSIZ - 1).
 IFNAME_MAX = 15
 
-# ASSUMPTION (the CoolA8 ESI file is not at hand): the drive's EtherCAT identity. Check
-# them against the drive's name plate / ESI, or read them from the message the bus gives
-# when they differ ("slave 1: product code 0x... found, 0x... configured").
-COOLA8_VENDOR_ID = 0x00000A88
-COOLA8_PRODUCT_CODE = 0x0000C0A8
-COOLA8_REVISION = 0x00000001
-# ASSUMPTION: a generic 16-in / 16-out digital terminal pair on one slave (EL1809/EL2809
-# style, the vendor id of Beckhoff, a product code of our own).
-DIO_VENDOR_ID = 0x00000002
-DIO_PRODUCT_CODE = 0x07111389
-DIO_REVISION = 0x00100000
+# ASSUMPTION (the CoolA8 ESI file is not at hand): the identities are those of the virtual
+# cell (er50hmi/vcell/identity.py, made-up numbers), so that a fresh cell folder runs
+# against 'er50hmi vcell'. A real cell's differ: bring-up names what it found ("slave 1
+# (A1): product code 0x... found, 0x... configured"); put those into cell.toml.
+COOLA8_VENDOR_ID = 0x00E50E50
+COOLA8_PRODUCT_CODE = 0x0000A802
+COOLA8_REVISION = 0x00010000
+# ASSUMPTION: one 16-in / 16-out digital slave (EL1809/EL2809 style), the virtual cell's.
+DIO_VENDOR_ID = 0x00E50E50
+DIO_PRODUCT_CODE = 0x00001616
+DIO_REVISION = 0x00010000
 SAFETY_KEYS = ("estop_chain", "enabling_device", "enabling_panic", "mode_manual",
                "mode_automatic")
 
@@ -171,10 +171,12 @@ def default_config(gear_ratio: Sequence[float], counts_per_rev: Sequence[int], *
                          dc=False, following_error_pdo=False),)
     axes = tuple(AxisSpec(j, j, int(counts_per_rev[j - 1]), float(gear_ratio[j - 1]), 1, 0)
                  for j in range(1, N_JOINTS + 1))
-    inputs = ("E-stop chain", "enabling device", "enabling panic", "mode key MANUAL",
-              "mode key AUTOMATIC", *default_io_names("DI")[5:])
+    # The virtual cell's wiring (er50hmi/vcell/identity.py): DI1 E-stop chain, DI2/DI3 the
+    # enabling device's middle and panic contacts, DI4/DI5 the mode key's AUTO and MANUAL.
+    inputs = ("E-stop chain", "enabling device", "enabling panic", "mode key AUTOMATIC",
+              "mode key MANUAL", *default_io_names("DI")[5:])
     io = IoSpec(7, inputs, default_io_names("DO"), estop_chain=1, enabling_device=2,
-                enabling_panic=3, mode_manual=4, mode_automatic=5)
+                enabling_panic=3, mode_manual=5, mode_automatic=4)
     return CellConfig("soem", ifname, DEFAULT_CYCLE_MS / 1000.0,
                       DEFAULT_LOST_WINDOW_MS / 1000.0, slaves, axes, io, "")
 

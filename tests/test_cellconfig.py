@@ -52,8 +52,8 @@ def test_the_written_defaults_read_back_equal() -> None:
     assert [a.counts_per_rev for a in back.axes] == list(CPR)
     assert [a.gear_ratio for a in back.axes] == list(GEAR)
     assert back.io.safety_inputs() == {"estop_chain": 1, "enabling_device": 2,
-                                       "enabling_panic": 3, "mode_manual": 4,
-                                       "mode_automatic": 5}
+                                       "enabling_panic": 3, "mode_manual": 5,
+                                       "mode_automatic": 4}
     assert back.io.inputs[0] == "E-stop chain" and back.io.outputs[15] == "DO16"
 
 
@@ -64,11 +64,11 @@ def test_a_short_file_takes_the_defaults() -> None:
 
 
 @pytest.mark.parametrize(("old", "new", "message"), [
-    ('product_code = 0x0000C0A8', 'product_code = "x"',
+    ('product_code = 0x0000A802', 'product_code = "x"',
      "cell.toml: slaves[1].product_code = 'x': expected an integer"),
-    ('vendor_id = 0x00000A88', 'vendor_id = -1',
+    ('vendor_id = 0x00E50E50', 'vendor_id = -1',
      "cell.toml: slaves[1].vendor_id = -1: expected 0..4294967295"),
-    ('revision = 0x00000001', 'revision = 1.5',
+    ('revision = 0x00010000', 'revision = 1.5',
      "cell.toml: slaves[1].revision = 1.5: expected an integer"),
     ('kind = "drive"', 'kind = "servo"',
      "cell.toml: slaves[1].kind = 'servo': expected one of drive, io"),
@@ -118,13 +118,13 @@ def test_every_bad_value_is_named_with_file_key_and_value(old: str, new: str,
 
 
 def test_a_bad_entry_gives_one_message_not_a_cascade() -> None:
-    text = _default_text().replace("product_code = 0x0000C0A8", 'product_code = "x"', 1)
+    text = _default_text().replace("product_code = 0x0000A802", 'product_code = "x"', 1)
     problems = _problems(text)
     assert problems.count("cell.toml:") == 1
 
 
 def test_missing_identity_and_broken_toml_are_named() -> None:
-    text = _default_text().replace("vendor_id = 0x00000A88\n", "", 1)
+    text = _default_text().replace("vendor_id = 0x00E50E50\n", "", 1)
     assert "cell.toml: slaves[1].vendor_id: missing" in _problems(text)
     assert "cell.toml: not valid TOML" in _problems("ifname = \n")
     assert "cell.toml: axes = '5 tables': expected 6 [[axes]] tables" in _problems(

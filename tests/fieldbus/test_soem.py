@@ -203,7 +203,7 @@ def test_a_wrong_product_code_names_the_slave_and_both_values() -> None:
     found = _found(cfg)
     found[2] = replace(found[2], product_code=0x1234, name="Other drive")
     (why,) = identity_problems(found, cfg, "eth1")
-    assert why.startswith("slave 3 (A3): product code 0x00001234 found, 0x0000C0A8 configured")
+    assert why.startswith("slave 3 (A3): product code 0x00001234 found, 0x0000A802 configured")
     assert "'Other drive'" in why and "slaves[3]" in why
 
 
@@ -212,7 +212,7 @@ def test_a_wrong_revision_is_named_and_no_revision_accepts_any() -> None:
     found = _found(cfg)
     found[0] = replace(found[0], revision=7)
     (why,) = identity_problems(found, cfg, "eth1")
-    assert "slave 1 (A1): revision 0x00000007 found, 0x00000001 configured" in why
+    assert "slave 1 (A1): revision 0x00000007 found, 0x00010000 configured" in why
     any_rev = replace(cfg, slaves=(replace(cfg.slaves[0], revision=None), *cfg.slaves[1:]))
     assert identity_problems(found, any_rev, "eth1") == []
 
@@ -221,7 +221,7 @@ def test_a_missing_slave_is_named_with_what_to_check() -> None:
     cfg = _cfg()
     problems = identity_problems(_found(cfg)[:5], cfg, "eth1")
     assert problems[0].startswith("5 slaves answered on eth1, 7 are configured in cell.toml")
-    assert "slave 6 (A6) (vendor 0x00000A88 product 0x0000C0A8) did not answer" in problems[1]
+    assert "slave 6 (A6) (vendor 0x00E50E50 product 0x0000A802) did not answer" in problems[1]
     assert "slave 7 (DIO)" in problems[2]
 
 

@@ -62,8 +62,7 @@ COOLA8_REVISION = 0x00010000
 DIO_VENDOR_ID = 0x00E50E50
 DIO_PRODUCT_CODE = 0x00001616
 DIO_REVISION = 0x00010000
-SAFETY_KEYS = ("estop_chain", "enabling_device", "enabling_panic", "mode_manual",
-               "mode_automatic")
+SAFETY_KEYS = ("estop_chain", "enabling_device", "enabling_panic", "mode_key")
 
 
 class CellConfigError(ValueError):
@@ -116,14 +115,15 @@ class IoSpec:
     slave: int | None = None               # None: no I/O on this cell
     inputs: tuple[str, ...] = ()           # IO_BITS names ("DI1" ... where unnamed)
     outputs: tuple[str, ...] = ()
-    estop_chain: int | None = None         # input closed (1) = the E-stop chain is intact
-    enabling_device: int | None = None     # closed = the enabling device in its middle position
-    enabling_panic: int | None = None      # closed = pressed through (panic position)
-    mode_manual: int | None = None         # the mode key switch's contacts
-    mode_automatic: int | None = None
+    estop_chain: int | None = None         # on (1) while the E-stop chain is closed
+    # The three-position enabling device: its contact(s), all on in the middle position
+    # (one input, or the two of a two-channel device).
+    enabling_device: tuple[int, ...] | None = None
+    enabling_panic: int | None = None      # on while pushed through (panic position)
+    mode_key: int | None = None            # the mode key switch: on = AUTOMATIC, off = MANUAL
 
-    def safety_inputs(self) -> dict[str, int]:
-        """{safety key: input number} of the configured safety inputs."""
+    def safety_inputs(self) -> dict[str, int | tuple[int, ...]]:
+        """{safety key: input number(s)} of the configured safety inputs."""
         return {k: getattr(self, k) for k in SAFETY_KEYS if getattr(self, k) is not None}
 
 
@@ -172,11 +172,12 @@ def default_config(gear_ratio: Sequence[float], counts_per_rev: Sequence[int], *
     axes = tuple(AxisSpec(j, j, int(counts_per_rev[j - 1]), float(gear_ratio[j - 1]), 1, 0)
                  for j in range(1, N_JOINTS + 1))
     # The virtual cell's wiring (er50hmi/vcell/identity.py): DI1 E-stop chain, DI2/DI3 the
-    # enabling device's middle and panic contacts, DI4/DI5 the mode key's AUTO and MANUAL.
+    # enabling device's middle and panic contacts, DI4 the mode key (on = AUTOMATIC). Only
+    # the E-stop chain is mapped by default: a mapped enabling device or mode key gates
+    # motion and sets the mode, which a cell without them wired must not have.
     inputs = ("E-stop chain", "enabling device", "enabling panic", "mode key AUTOMATIC",
-              "mode key MANUAL", *default_io_names("DI")[5:])
-    io = IoSpec(7, inputs, default_io_names("DO"), estop_chain=1, enabling_device=2,
-                enabling_panic=3, mode_manual=5, mode_automatic=4)
+              *default_io_names("DI")[4:])
+    io = IoSpec(7, inputs, default_io_names("DO"), estop_chain=1)
     return CellConfig("soem", ifname, DEFAULT_CYCLE_MS / 1000.0,
                       DEFAULT_LOST_WINDOW_MS / 1000.0, slaves, axes, io, "")
 
@@ -432,24 +433,42 @@ def _parse_io(ck: _Checker, value: object, base: CellConfig,
     inputs = _io_names(ck, "io.inputs", value.get("inputs"), "DI")
     outputs = _io_names(ck, "io.outputs", value.get("outputs"), "DO")
     safety = value.get("safety", {})
-    bits: dict[str, int | None] = dict.fromkeys(SAFETY_KEYS)
+    bits: dict[str, Any] = dict.fromkeys(SAFETY_KEYS)
     if not isinstance(safety, dict):
         ck.bad("io.safety", safety, "expected an [io.safety] table")
     else:
         ck.unknown("io.safety.", safety, SAFETY_KEYS)
         owner: dict[int, str] = {}
+
+        def one(key: str, value: object) -> int | None:
+            bit = ck.integer(key, value, 1, IO_BITS, "an input number")
+            if bit is not None and bit in owner:
+                ck.bad(key, bit, f"expected an input of its own ({owner[bit]} uses it)")
+                return None
+            if bit is not None:
+                owner[bit] = key
+            return bit
+
         for key in SAFETY_KEYS:
             if key not in safety:
                 continue
-            bit = ck.integer(f"io.safety.{key}", safety[key], 1, IO_BITS, "an input number")
-            if bit is not None and bit in owner:
-                ck.bad(f"io.safety.{key}", bit, f"expected an input of its own "
-                                               f"(io.safety.{owner[bit]} uses it)")
-                bit = None
-            if bit is not None:
-                owner[bit] = key
-            bits[key] = bit
-        if bits and any(v is not None for v in bits.values()) and slave is None:
+            value = safety[key]
+            where = f"io.safety.{key}"
+            if key == "enabling_device":
+                if isinstance(value, int) and not isinstance(value, bool):
+                    value = [value]
+                if not isinstance(value, list) or not 1 <= len(value) <= 2:
+                    ck.bad(where, value, "expected one input, or a list of the two inputs of "
+                                         "a two-channel device")
+                    continue
+                got = [one(f"{where}[{i}]", v) for i, v in enumerate(value, 1)]
+                bits[key] = None if None in got else tuple(int(b or 0) for b in got)
+            else:
+                bits[key] = one(where, value)
+        if safety.get("enabling_panic") is not None and "enabling_device" not in safety:
+            ck.problems.append("io.safety.enabling_panic: needs io.safety.enabling_device as "
+                               "well (the device's middle-position contact)")
+        if any(v is not None for v in bits.values()) and slave is None:
             ck.problems.append("io.safety: safety inputs need io.slave (the I/O slave)")
     return IoSpec(slave, inputs, outputs, **bits)
 
@@ -527,7 +546,11 @@ def render_cell_config(cfg: CellConfig) -> str:
                   "outputs = [" + ", ".join(map(_toml_str, io.outputs)) + "]", "",
                   "# Safety inputs (input numbers). Software is not a safety function: the "
                   "cell needs its safety controller and the drives' STO.", "[io.safety]"]
-        lines += [f"{k} = {v}" for k, v in io.safety_inputs().items()]
+        for k, v in io.safety_inputs().items():
+            lines.append(f"{k} = [{', '.join(map(str, v))}]" if isinstance(v, tuple)
+                         else f"{k} = {v}")
+        lines += [f"# {k} = ...   (not mapped)" for k in SAFETY_KEYS
+                  if k not in io.safety_inputs()]
         lines.append("")
     return "\n".join(lines)
 

@@ -51,10 +51,22 @@ def test_the_written_defaults_read_back_equal() -> None:
     assert pickle.loads(pickle.dumps(back)) == back       # handed to the motion process
     assert [a.counts_per_rev for a in back.axes] == list(CPR)
     assert [a.gear_ratio for a in back.axes] == list(GEAR)
-    assert back.io.safety_inputs() == {"estop_chain": 1, "enabling_device": 2,
-                                       "enabling_panic": 3, "mode_manual": 5,
-                                       "mode_automatic": 4}
+    assert back.io.safety_inputs() == {"estop_chain": 1}
     assert back.io.inputs[0] == "E-stop chain" and back.io.outputs[15] == "DO16"
+
+
+def test_every_safety_input_reads_back() -> None:
+    text = _default_text().replace("estop_chain = 1", "estop_chain = 1\nenabling_device = 2\n"
+                                   "enabling_panic = 3\nmode_key = 4")
+    io = parse_cell_config(text.encode(), "cell.toml", GEAR, CPR).io
+    assert io.safety_inputs() == {"estop_chain": 1, "enabling_device": (2,),
+                                  "enabling_panic": 3, "mode_key": 4}
+    two = text.replace("enabling_device = 2", "enabling_device = [2, 6]")
+    io2 = parse_cell_config(two.encode(), "cell.toml", GEAR, CPR).io
+    assert io2.enabling_device == (2, 6)
+    again = parse_cell_config(render_cell_config(replace(default_config(GEAR, CPR), io=io2))
+                              .encode(), "cell.toml", GEAR, CPR)
+    assert again.io == io2
 
 
 def test_a_short_file_takes_the_defaults() -> None:
@@ -99,9 +111,15 @@ def test_a_short_file_takes_the_defaults() -> None:
     ('slave = 4\n', 'slave = 9\n', "cell.toml: axes[4].slave = 9: expected 1..7"),
     ('[io]\nslave = 7', '[io]\nslave = 1', "cell.toml: io.slave = 1: expected an I/O slave: "
                                            "slaves[1] is 'drive'"),
-    ('enabling_device = 2', 'enabling_device = 1', "cell.toml: io.safety.enabling_device = 1: "
-                                                   "expected an input of its own "
-                                                   "(io.safety.estop_chain uses it)"),
+    ('estop_chain = 1', 'estop_chain = 1\nenabling_device = [3, 1]',
+     "cell.toml: io.safety.enabling_device[2] = 1: expected an input of its own "
+     "(io.safety.estop_chain uses it)"),
+    ('estop_chain = 1', 'estop_chain = 1\nenabling_device = [2, 3, 4]',
+     "cell.toml: io.safety.enabling_device = [2, 3, 4]: expected one input, or a list of "
+     "the two"),
+    ('estop_chain = 1', 'estop_chain = 1\nenabling_panic = 3',
+     "cell.toml: io.safety.enabling_panic: needs io.safety.enabling_device"),
+    ('estop_chain = 1', 'mode_key = 0', "cell.toml: io.safety.mode_key = 0: expected 1..16"),
     ('estop_chain = 1', 'estop_chain = 17',
      "cell.toml: io.safety.estop_chain = 17: expected 1..16"),
     ('"DI16"]', '"DI16", "DI17"]', "cell.toml: io.inputs = "),

@@ -44,6 +44,21 @@ def build_bus(cfg: CellConfig, robot: Any) -> Any:
                      "(EtherCAT through pysoem)")
 
 
+def _safety_inputs(cfg: CellConfig) -> dict[str, Any]:
+    """``safety_inputs=`` for the worker from the real cell's I/O map ({} when none)."""
+    io = getattr(cfg.bus_config, "io", None) if cfg.bus == "soem" else None
+    if io is None or not io.safety_inputs():
+        return {}
+    from er50hmi.motion.safety_inputs import SafetyInputMap
+
+    contacts = io.enabling_device
+    # A one-contact enabling device: both of the map's contacts are that input.
+    enabling = None if contacts is None else (contacts[0], contacts[-1])
+    return {"safety_inputs": SafetyInputMap(estop_chain=io.estop_chain, enabling=enabling,
+                                            enabling_panic=io.enabling_panic,
+                                            mode_key=io.mode_key)}
+
+
 class _ProcessPort(_QueuePort):
     def __init__(self, commands: Any, outbox: Any, shm_name: str) -> None:
         from er50hmi.motion.shm import SnapshotWriter
@@ -82,7 +97,8 @@ def _worker_on(bus: Any, robot: Any, cfg: CellConfig, port: Any, realtime: tuple
     wcfg = WorkerConfig(period_s=cfg.period_s, sim_time=cfg.sim_time,
                         publish_every=publish_every, heartbeat=heartbeat,
                         heartbeat_timeout_s=cfg.heartbeat_timeout_s,
-                        realtime=realtime, mode=cfg.mode, spin_s=spin)
+                        realtime=realtime, mode=cfg.mode, spin_s=spin,
+                        **_safety_inputs(cfg))
     if samples is None:
         from er50hmi.motion.samples import SampleRing, capacity_for
 

@@ -248,6 +248,7 @@ class SoemBus:
         self._reinit_error = ""
         self._last_errors = [0] * self.n_axes
         self._raw_actual = [0] * self.n_axes   # the drives' raw counts, last good frame
+        self._slave_seen: dict[int, tuple[int, int]] = {}   # position: (AL state, code)
         self.frames = 0
         self.misses = 0
 
@@ -441,6 +442,7 @@ class SoemBus:
         master.state = STATE_OP
         master.write_state()
         self._reach(master, STATE_OP, OP_TIMEOUT_S, slaves, "OP", exchange=True)
+        self._slave_seen = {}
         self._unpack(self._inputs)
         self._watch.good(self._inputs)
         self._last_errors = list(self._inputs.error_code)
@@ -585,18 +587,32 @@ class SoemBus:
             return ""
         cfg = self.cfg
         master.read_state()
+        silent: list[int] = []
         first = ""
+        seen = self._slave_seen
         for pos, s in enumerate(master.slaves, 1):
             state = int(s.state)
-            if state == STATE_OP:
-                continue
             code = int(s.al_status) if state & STATE_ERROR else 0
+            was = seen.get(pos, (STATE_OP, 0))
+            seen[pos] = (state, code)
+            if state == STATE_OP:
+                if was[0] != STATE_OP:
+                    self._messages.append(f"{cfg.slave_label(pos)} is back in OP")
+                continue
             label = cfg.slave_label(pos)
-            text = (f"{label} does not answer" if state == STATE_NONE else
+            if state == STATE_NONE:
+                silent.append(pos)
+            if (state, code) != was:   # each change once, not every diagnosis
+                self._messages.append(
+                    f"{label} does not answer" if state == STATE_NONE else
                     f"{label} left OP: {state_text(state)}"
                     + (f", {al_status_text(code)}" if code else ""))
-            self._messages.append(text)
             first = first or label
+        if silent and silent == list(range(silent[0], len(master.slaves) + 1)) \
+                and len(silent) > 1:
+            # Everything from one slave on is silent: the break is before that slave.
+            first = (f"{cfg.slave_label(silent[0])} and the {len(silent) - 1} slaves after it "
+                     f"(the cable {'from the master' if silent[0] == 1 else 'before it'}?)")
         for i, d in enumerate(self._drives):
             e = self._inputs.error_code[i]
             if e and e != self._last_errors[i]:

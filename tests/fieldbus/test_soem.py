@@ -378,7 +378,13 @@ def test_misses_past_the_window_lose_the_link_naming_the_slave() -> None:
     assert not inputs.link_ok
     assert inputs.link_error.startswith("slave 5 (A5) stopped answering: no complete frame "
                                         "for 12 ms (6 cycles")
-    assert "slave 5 (A5) does not answer" in bus.take_messages()
+    assert bus.take_messages() == ["slave 5 (A5) does not answer"]
+    bus.diagnose()
+    assert bus.take_messages() == []                     # said once, not every diagnosis
+    for s in m.slaves[4:]:
+        s.answers = False
+    assert bus.diagnose() == ("slave 5 (A5) and the 2 slaves after it (the cable before "
+                              "it?)")
     bus.close()
 
 

@@ -277,3 +277,16 @@ def test_cli_master_without_a_terminal_asks_for_yes(tmp_path: Path) -> None:
     assert r.returncode == 1 and "nothing was saved" in r.stderr
     assert "'er50snothere' does not exist" in r.stderr or "CAP_NET_RAW" in r.stderr
     assert not (tmp_path / CELL_FILE).exists()
+
+
+def test_the_default_identities_and_wiring_are_the_virtual_cells() -> None:
+    from er50hmi.vcell import identity as vid
+
+    cfg = default_config(GEAR, CPR)
+    for s in cfg.slaves[:6]:
+        assert (s.vendor_id, s.product_code, s.revision) == vid.DRIVE_IDENTITY[:3]
+    dio = cfg.slaves[6]
+    assert (dio.vendor_id, dio.product_code, dio.revision) == vid.DIO_IDENTITY[:3]
+    assert cfg.io.estop_chain == vid.DI_ESTOP_CHAIN + 1          # cell.toml counts from 1
+    assert cfg.io.inputs[vid.DI_ENABLE_MIDDLE] == "enabling device"
+    assert cfg.io.inputs[vid.DI_ENABLE_PANIC] == "enabling panic"

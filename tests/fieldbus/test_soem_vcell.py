@@ -1,0 +1,209 @@
+"""The pysoem backend against the virtual EtherCAT cell (er50hmi.vcell, in its own process)
+over a veth pair made for the test (er50s<hex>a/b, always removed): bring-up to OP, the
+process data both ways, lost frames, identities, faults as text, the link lost and the
+bus re-initialised, and the whole controller (motion process) moving the virtual drives.
+
+Needs root (or CAP_NET_RAW and CAP_NET_ADMIN); skipped with a message otherwise, except
+with CI=true, where a skip is a failure."""
+
+from __future__ import annotations
+
+import os
+import secrets
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+import pytest
+
+from er50hmi.cellconfig import default_config
+from er50hmi.fieldbus.bus import BusInputs, BusOutputs
+from er50hmi.fieldbus.soem import BusStartError, SoemBus
+from er50hmi.kinematics import load_robot
+from er50hmi.vcell.server import VCellClient
+from tests.fieldbus.test_soem_net import need_raw_network
+
+ROBOT = load_robot()
+DT = 0.002
+
+
+@dataclass
+class VCell:
+    ifname: str          # the master's end of the veth pair
+    control: str         # the virtual cell's control socket
+    proc: subprocess.Popen[str]
+
+    def client(self) -> VCellClient:
+
+        return VCellClient(self.control)
+
+    def kill(self) -> None:
+        self.proc.kill()
+        self.proc.wait(10)
+
+
+def _start_vcell(peer: str, control: str) -> subprocess.Popen[str]:
+    proc = subprocess.Popen([sys.executable, "-m", "er50hmi.vcell", "--ifname", peer,
+                             "--drives", "6", "--control", control],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    assert proc.stdout is not None
+    line = proc.stdout.readline()
+    if not line.startswith("vcell ready"):
+        proc.kill()
+        raise AssertionError(f"the virtual cell did not start: {line}{proc.stdout.read()}")
+    return proc
+
+
+@pytest.fixture
+def vcell(tmp_path: Path) -> Iterator[VCell]:
+    need_raw_network()
+    tag = secrets.token_hex(3)
+    a, b = f"er50s{tag}a", f"er50s{tag}b"
+    subprocess.run(["ip", "link", "add", a, "type", "veth", "peer", "name", b], check=True)
+    proc = None
+    try:
+        for name in (a, b):
+            subprocess.run(["ip", "link", "set", name, "up"], check=True)
+        control = str(tmp_path / "vcell.sock")
+        proc = _start_vcell(b, control)
+        yield VCell(a, control, proc)
+    finally:
+        if proc is not None and proc.poll() is None:
+            proc.terminate()
+            try:
+                proc.wait(10)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait(5)
+        subprocess.run(["ip", "link", "del", a], check=False, capture_output=True)
+
+
+def _bus(ifname: str) -> SoemBus:
+    cfg = default_config(ROBOT.model.gear_ratio, ROBOT.model.encoder_counts_per_rev,
+                         ifname=ifname)
+    return SoemBus(cfg, ROBOT.counts_per_deg)
+
+
+def _cycles(bus: SoemBus, out: BusOutputs, n: int) -> BusInputs:
+    """``n`` cycles paced at about the cycle period (the slaves' watchdog is 100 ms)."""
+    inputs = None
+    for _ in range(n):
+        inputs = bus.exchange(out, DT)
+        time.sleep(DT)
+    assert inputs is not None
+    return inputs
+
+
+def test_bring_up_reaches_op_with_six_drives_and_the_io(vcell: VCell) -> None:
+    bus = _bus(vcell.ifname)
+    try:
+        inputs = bus.open()
+        assert inputs.link_ok and inputs.statusword == [0x0250] * 6   # switch on disabled
+        assert inputs.mode_display == [8] * 6 and inputs.digital_in & 1   # chain closed
+        with vcell.client() as vc:
+            st = vc.status()
+        assert [s["al_state"] for s in st["slaves"]] == [8] * 7       # OP
+        out = BusOutputs(target_position=list(inputs.position_actual))
+        inputs = _cycles(bus, out, 20)
+        assert inputs.link_ok and inputs.missed_frames == 0
+    finally:
+        bus.close()
+
+
+def test_process_data_both_ways_and_a_single_lost_frame_changes_nothing(vcell: VCell) -> None:
+    bus = _bus(vcell.ifname)
+    try:
+        inputs = bus.open()
+        out = BusOutputs(target_position=list(inputs.position_actual), digital_out=0x8001)
+        with vcell.client() as vc:
+            vc.set_di(5, True)
+            inputs = _cycles(bus, out, 10)
+            assert inputs.digital_in == 0b100001 and vc.get_outputs() == 0x8001
+            before = list(inputs.position_actual)
+            misses = bus.misses
+            vc.drop_frames(1)
+            inputs = _cycles(bus, out, 10)
+        assert inputs.link_ok and bus.misses <= misses + 1 + 2   # the drop (+ a late one)
+        assert inputs.position_actual == before
+    finally:
+        bus.close()
+
+
+def test_a_wrong_identity_is_named_at_bring_up(vcell: VCell) -> None:
+    with vcell.client() as vc:
+        vc.set_identity(2, product_code=0x1234)   # the vcell counts positions from 0
+    bus = _bus(vcell.ifname)
+    with pytest.raises(BusStartError, match=r"slave 3 \(A3\): product code 0x00001234 found, "
+                                            r"0x0000A802 configured"):
+        bus.open()
+    bus.close()
+
+
+def test_a_drive_fault_and_its_emergency_come_as_text(vcell: VCell) -> None:
+    bus = _bus(vcell.ifname)
+    try:
+        inputs = bus.open()
+        out = BusOutputs(target_position=list(inputs.position_actual))
+        with vcell.client() as vc:
+            vc.drive_fault(2, 0x5400)
+        deadline = time.monotonic() + 5.0
+        texts: list[str] = []
+        while time.monotonic() < deadline and not any("emergency" in t for t in texts):
+            inputs = _cycles(bus, out, 5)
+            texts += bus.take_messages()
+        assert inputs.error_code[2] == 0x5400
+        assert "slave 3 (A3): error code 0x5400 (0x5400 power section fault)" in texts
+        assert any(t.startswith("slave 3 (A3): CoE emergency 0x5400") for t in texts)
+    finally:
+        bus.close()
+
+
+def test_a_lost_link_names_the_slaves_and_reinit_brings_them_back(vcell: VCell) -> None:
+    bus = _bus(vcell.ifname)
+    try:
+        inputs = bus.open()
+        out = BusOutputs(target_position=list(inputs.position_actual))
+        before = list(inputs.position_actual)
+        with vcell.client() as vc:
+            vc.link(False)
+            n = 0
+            while inputs.link_ok and n < 200:
+                inputs = _cycles(bus, out, 1)
+                n += 1
+            assert not inputs.link_ok
+            assert n * DT >= 0.020                        # not before the window
+            assert "stopped answering" in inputs.link_error
+            assert "slave 1 (A1)" in inputs.link_error
+            vc.link(True)
+        bus.reinit()
+        inputs = _cycles(bus, out, 10)
+        assert inputs.link_ok and inputs.position_actual == before   # nothing moved
+        assert all(sw & 0x4F in (0x40, 0x08) for sw in inputs.statusword)  # off or faulted
+    finally:
+        bus.close()
+
+
+def test_the_controller_moves_the_virtual_drives(vcell: VCell, tmp_path: Path) -> None:
+    from er50hmi.app import CellChoice, plan_cell
+    from er50hmi.motion import commands as c
+    from er50hmi.motion.status import ReplyKind
+
+    plan = plan_cell(CellChoice(bus="soem", ifname=vcell.ifname, cell_dir=str(tmp_path)))
+    target = (10.0, -20.0, 15.0, 5.0, -10.0, 20.0)
+    with plan.cell(transport="process", mode=c.OperatingMode.AUTOMATIC) as cell:
+        r = cell.call(c.Power(on=True), 10.0)
+        assert r.kind is ReplyKind.DONE, r.reason
+        r = cell.call(c.MoveJ(joints_deg=target, speed_percent=50), 60.0)
+        assert r.kind is ReplyKind.DONE, r.reason
+        st = cell.status()
+        assert max(abs(a - b) for a, b in zip(st.joints_deg, target, strict=True)) < 0.01
+        with vcell.client() as vc:
+            drives = vc.status()["drives"]
+        axes = ROBOT.axes_from_joints(target)
+        assert max(abs(d["position_deg"] - m) for d, m in zip(drives, axes, strict=True)) < 0.01
+        r = cell.call(c.Power(on=False), 10.0)
+        assert r.kind is ReplyKind.DONE, r.reason
+    assert not [p for p in os.listdir(tmp_path) if p.endswith(".tmp")]

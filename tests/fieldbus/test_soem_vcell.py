@@ -207,3 +207,32 @@ def test_the_controller_moves_the_virtual_drives(vcell: VCell, tmp_path: Path) -
         r = cell.call(c.Power(on=False), 10.0)
         assert r.kind is ReplyKind.DONE, r.reason
     assert not [p for p in os.listdir(tmp_path) if p.endswith(".tmp")]
+
+
+def test_mastering_makes_where_the_robot_stands_the_zero(vcell: VCell, tmp_path: Path) -> None:
+    from er50hmi.app import CellChoice, plan_cell
+    from er50hmi.cellconfig import CELL_FILE, load_cell_config, render_cell_config
+    from er50hmi.motion import commands as c
+    from er50hmi.motion.status import ReplyKind
+
+    cfg = default_config(ROBOT.model.gear_ratio, ROBOT.model.encoder_counts_per_rev,
+                         ifname=vcell.ifname)
+    (tmp_path / CELL_FILE).write_text(render_cell_config(cfg))
+    choice = CellChoice(bus="soem", cell_dir=str(tmp_path))
+    target = (5.0, -3.0, 4.0, 2.0, -6.0, 8.0)   # the "zero marks" of this test
+    with plan_cell(choice).cell(transport="process", mode=c.OperatingMode.AUTOMATIC) as cell:
+        assert cell.call(c.Power(on=True), 10.0).kind is ReplyKind.DONE
+        r = cell.call(c.MoveJ(joints_deg=target, speed_percent=50), 60.0)
+        assert r.kind is ReplyKind.DONE, r.reason
+        assert cell.call(c.Power(on=False), 10.0).kind is ReplyKind.DONE
+    r = subprocess.run([sys.executable, "-m", "er50hmi", "master", "--yes", "--cell-dir",
+                        str(tmp_path)], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    assert "J1: offset 0 -> " in r.stdout and "cell.toml.bak" in r.stdout
+    mastered = load_cell_config(tmp_path, ROBOT.model.gear_ratio,
+                                ROBOT.model.encoder_counts_per_rev)
+    assert mastered is not None and mastered.offsets != (0,) * 6
+    assert (tmp_path / "cell.toml.bak").read_text() == render_cell_config(cfg)
+    with plan_cell(choice).cell(transport="thread") as cell:
+        st = cell.status()
+    assert max(abs(v) for v in st.joints_deg) < 0.001      # the marks are the zero now

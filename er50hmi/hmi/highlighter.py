@@ -25,6 +25,10 @@ def _fmt(color: str, *, bold: bool = False, italic: bool = False) -> QTextCharFo
     return f
 
 
+# Statements whose on / off argument is shown as a clause word.
+_IO_STATEMENTS = ("SETDO", "WAITDI")
+
+
 class ProgramHighlighter(QSyntaxHighlighter):
     """Colours one line at a time from the scanner's tokens."""
 
@@ -32,8 +36,8 @@ class ProgramHighlighter(QSyntaxHighlighter):
         super().__init__(document)
         self.formats = {
             "motion": _fmt("#1f4fa8", bold=True),     # MoveJ MoveL MoveC
-            "statement": _fmt("#7a3e9d", bold=True),  # Wait Jump Speed Tool Point
-            "clause": _fmt("#7a3e9d"),                # joints
+            "statement": _fmt("#7a3e9d", bold=True),  # Wait Jump Speed Tool Point SetDO WaitDI
+            "clause": _fmt("#7a3e9d"),                # joints, on / off of SetDO and WaitDI
             "number": _fmt("#0b7a6a"),
             "string": _fmt("#a35a00"),
             "comment": _fmt("#6b7280", italic=True),
@@ -68,6 +72,9 @@ class ProgramHighlighter(QSyntaxHighlighter):
             if (kind is None and tok.type == "NAME" and i + 1 < len(toks)
                     and toks[i + 1].type == "_COLON" and i == 0):
                 kind = "label"
+            elif (kind is None and tok.type == "NAME" and toks[0].type in _IO_STATEMENTS
+                    and str(tok).lower() in ("on", "off")):
+                kind = "clause"
             if kind is not None:
                 self.setFormat(start, length, self.formats[kind])
         for c in lexed.comments:

@@ -108,10 +108,8 @@ class SafetyInputs:
         self._en_b = _bit(mapping.enabling[1]) if mapping.enabling else 0
         self._panic = _bit(mapping.enabling_panic)
         self._key = _bit(mapping.mode_key)
-
-    @property
-    def any_mapped(self) -> bool:
-        return bool(self._chain or self._en_a or self._key)
+        # Read every cycle: a plain attribute.
+        self.any_mapped = bool(self._chain or self._en_a or self._key)
 
     def chain(self, di: int) -> str:
         if not self._chain:

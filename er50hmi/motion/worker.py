@@ -113,6 +113,8 @@ SAMPLE_BATCH_SIM = 512
 # The same internal error is reported again at most this often (s of worker time).
 INTERNAL_REPEAT_S = 1.0
 _BRAKING_DISABLES = (ErrorKind.EMERGENCY_STOP, ErrorKind.INTERNAL)
+# The enabling device lets MANUAL motion go on: not mapped, or in its middle position.
+_ENABLED = ("", ENABLING_MIDDLE)
 _STOP_KINDS = (GroupState.STANDBY, GroupState.MOVING, GroupState.HOMING, GroupState.STOPPING)
 
 
@@ -282,18 +284,18 @@ class MotionWorker(CommandHandlers, threading.Thread):
     def _lease_alive(self) -> bool:
         """The hold-to-run lease lives and, where one is mapped, the enabling device
         is in its middle position: MANUAL motion may go on."""
-        return self.watch.lease_alive(self.t) and self.enabling in ("", ENABLING_MIDDLE)
+        return self.watch.lease_alive(self.t) and self.enabling in _ENABLED
 
     def _needs_lease(self) -> str:
         if self.mode is c.OperatingMode.MANUAL and not self._lease_alive():
-            if self.enabling not in ("", ENABLING_MIDDLE):
+            if self.enabling not in _ENABLED:
                 return (f"MANUAL mode: hold the {self.safety_in.describe('enabling')} in its "
                         f"middle position (it is {self.enabling})")
             return "MANUAL mode: hold the enabling (hold-to-run) button"
         return ""
 
     def _released_text(self) -> str:
-        if self.enabling not in ("", ENABLING_MIDDLE):
+        if self.enabling not in _ENABLED:
             return f"enabling device {self.enabling}"
         return "hold-to-run released"
 

@@ -42,7 +42,7 @@ import numpy as np
 
 from er50hmi.kinematics import Frame, Robot, load_robot
 from er50hmi.kinematics.orientation import matrix_to_pose
-from er50hmi.motion.commands import DWELL_MAX_S
+from er50hmi.motion.commands import DIGITAL_CHANNELS, DWELL_MAX_S, WAIT_INPUT_MAX_S
 from er50hmi.motion.path import ArcPath, LinePath, PathError, PathFailure, check_path
 from er50hmi.motion.planner import MOVEJ_SPEED_MAX_PERCENT
 from er50hmi.program import geometry as geo
@@ -58,8 +58,10 @@ from er50hmi.program.model import (
     PointDecl,
     Pose,
     Program,
+    SetDO,
     Step,
     Wait,
+    WaitDI,
 )
 from er50hmi.program.syntax import (
     Arg,
@@ -100,6 +102,10 @@ POSE_ANGLE_LIMIT_DEG = 360.0
 WAIT_MAX_S = DWELL_MAX_S
 # A Jump's repeat count: a whole number from 0 to this.
 JUMP_REPEAT_MAX = 1_000_000_000
+# A WaitDI timeout: the worker's WaitInput limit (the Dwell limit).
+WAITDI_TIMEOUT_MAX_S = WAIT_INPUT_MAX_S
+# Statements that neither move the robot nor change where it is.
+_IN_PLACE = (Wait, SetDO, WaitDI)
 
 ToolSpec = str | Frame | None
 
@@ -112,14 +118,18 @@ def _default_robot() -> Robot:
 def compile_program(source: str, file: str = "<program>", robot: Robot | None = None,
                     tool: ToolSpec = None,
                     tools: Mapping[str, Sequence[float] | Frame] | None = None,
-                    start_joints: Sequence[float] | None = None) -> CompileResult:
+                    start_joints: Sequence[float] | None = None,
+                    digital_inputs: int = DIGITAL_CHANNELS,
+                    digital_outputs: int = DIGITAL_CHANNELS) -> CompileResult:
     """Compile program text; never raises.
 
     ``tool``: the active tool at the start (a name from ``tools`` or the robot
     file's tool, or a :class:`Frame`); default the robot file's tool
     ("flange"). ``tools``: extra tool frames (flange -> TCP poses) by name.
     ``start_joints``: the joints the least-change IK of a first pose-form
-    MoveJ starts from (default: the robot's home vector).
+    MoveJ starts from (default: the robot's home vector). ``digital_inputs`` /
+    ``digital_outputs``: how many DI / DO the cell has (WaitDI and SetDO take
+    1 to that many; default 16 each).
     """
     too_big = _size_problem(source, file)
     if too_big is not None:
@@ -127,7 +137,8 @@ def compile_program(source: str, file: str = "<program>", robot: Robot | None = 
     compiler: _Compiler | None = None
     try:
         rob = robot if robot is not None else _default_robot()
-        compiler = _Compiler(source, file, rob, tool, tools, start_joints)
+        compiler = _Compiler(source, file, rob, tool, tools, start_joints,
+                             (int(digital_inputs), int(digital_outputs)))
         return compiler.run()
     except Exception as exc:  # outside any statement (the options): keep what was found
         diags = list(compiler.diags) if compiler is not None else []
@@ -163,6 +174,10 @@ def _exc_text(exc: BaseException) -> str:
 def _num(v: float, digits: int = 3) -> str:
     s = f"{v:.{digits}f}".rstrip("0").rstrip(".")
     return "0" if s in ("-0", "") else s
+
+
+def _count(n: int, noun: str) -> str:
+    return f"{n} {noun}" if n == 1 else f"{n} {noun}s"
 
 
 def _fmt(values: Sequence[float], digits: int = 3) -> str:
@@ -265,8 +280,10 @@ _KIND_PHRASE: dict[PathFailure, str] = {
 class _Compiler:
     def __init__(self, source: str, file: str, robot: Robot, tool: ToolSpec,
                  tools: Mapping[str, Sequence[float] | Frame] | None,
-                 start_joints: Sequence[float] | None) -> None:
+                 start_joints: Sequence[float] | None,
+                 io: tuple[int, int] = (DIGITAL_CHANNELS, DIGITAL_CHANNELS)) -> None:
         self.source = source
+        self.n_inputs, self.n_outputs = io
         self.file = file
         self.robot = robot
         self.lines = split_lines(source)
@@ -605,8 +622,8 @@ class _Compiler:
             self.add(1, 1, "empty program: there are no statements")
         elif not self.steps:
             first = next(it for it in items if not isinstance(it, Label))
-            self.at(first.span, "the program has no MoveJ, MoveL, MoveC, Wait or Jump "
-                                "statement: there is nothing to run", Severity.WARNING)
+            self.at(first.span, "the program has no MoveJ, MoveL, MoveC, Wait, Jump, SetDO or "
+                                "WaitDI statement: there is nothing to run", Severity.WARNING)
         try:
             self._flow_checks()
         except Exception as exc:
@@ -1095,6 +1112,87 @@ class _Compiler:
             return
         self.tool = tool
 
+    # ---- digital I/O ----------------------------------------------------------------------
+    def _channel(self, node: Arg, kind: str, what: str, prefix: str, count: int) -> int | None:
+        """A DI / DO number: a whole number 1..count (the terminal's numbering)."""
+        if isinstance(node, Num) and not math.isfinite(node.value):
+            return None  # the scanner said the number is too large
+        if (not isinstance(node, Num) or node.unit or node.value != math.floor(node.value)):
+            written = shown(node.text) if isinstance(node, Num) else _describe(node)
+            self.at(node.span, f"{kind} {what} must be a whole number 1 to {count} "
+                               f"({prefix}1..{prefix}{count}), got {written}",
+                    kind="digital channel")
+            return None
+        if not 1 <= node.value <= count:
+            self.at(node.span, f"{kind}: digital {what} {shown(node.text)} does not exist: "
+                               f"the cell has {prefix}1..{prefix}{count}",
+                    kind="digital channel")
+            return None
+        return int(node.value)
+
+    def _on_off(self, node: Arg, kind: str) -> bool | None:
+        if isinstance(node, Name) and node.text.lower() in ("on", "off"):
+            return node.text.lower() == "on"
+        self.at(node.span, f"{kind} state must be on or off, got {_describe(node)}")
+        return None
+
+    def _do_setdo(self, c: Command) -> None:
+        args = c.args
+        if len(args) != 2:
+            got = "nothing" if not args else _count(len(args), "argument")
+            self.at(c.span, f"SetDO expects an output and on or off, e.g. SetDO 1, on; "
+                            f"got {got}")
+            self.steps.append(None)
+            return
+        channel = self._channel(args[0], "SetDO", "output", "DO", self.n_outputs)
+        on = self._on_off(args[1], "SetDO")
+        if channel is None or on is None:
+            self.steps.append(None)
+            return
+        self.steps.append(SetDO(c.span.line, c.span.col, channel, on))
+
+    def _do_waitdi(self, c: Command) -> None:
+        args = c.args
+        if not 2 <= len(args) <= 3:
+            got = "nothing" if not args else _count(len(args), "argument")
+            self.at(c.span, f"WaitDI expects an input, on or off and an optional timeout in "
+                            f"seconds, e.g. WaitDI 3, on, 5; got {got}")
+            self.steps.append(None)
+            return
+        channel = self._channel(args[0], "WaitDI", "input", "DI", self.n_inputs)
+        on = self._on_off(args[1], "WaitDI")
+        timeout: float | None = None
+        ok = True
+        if len(args) == 3:
+            timeout = self._timeout(args[2])
+            ok = timeout is not None
+        if channel is None or on is None or not ok:
+            self.steps.append(None)
+            return
+        self.steps.append(WaitDI(c.span.line, c.span.col, channel, on, timeout))
+
+    def _timeout(self, node: Arg) -> float | None:
+        if not isinstance(node, Num):
+            self.at(node.span, f"WaitDI timeout must be a number of seconds, got "
+                               f"{_describe(node)}")
+            return None
+        if node.unit not in ("", "s", "ms"):
+            self.at(node.span, f"WaitDI timeout is in seconds (s or ms), not '{node.unit}'")
+            return None
+        seconds = node.value / 1000.0 if node.unit == "ms" else node.value
+        if not math.isfinite(seconds):  # the scanner said the number is too large
+            return None
+        if seconds <= 0.0:
+            self.at(node.span, f"WaitDI timeout must be above 0 s (leave it out to wait "
+                               f"without a limit), got {shown(node.text)}", kind="wait time")
+            return None
+        if seconds > WAITDI_TIMEOUT_MAX_S:
+            self.at(node.span, f"WaitDI timeout must be at most {_num(WAITDI_TIMEOUT_MAX_S)} s "
+                               f"(the controller's limit), got {shown(node.text)}",
+                    kind="wait time")
+            return None
+        return seconds
+
     # ---- after the pass ----------------------------------------------------------------
     def _resolve_jumps(self) -> None:
         index: NameIndex | None = None
@@ -1120,7 +1218,7 @@ class _Compiler:
         if pj.here.status != "known" or pj.here.q is None:
             return
         for step in self.steps[info.index:]:
-            if isinstance(step, (Wait,)):
+            if isinstance(step, _IN_PLACE):
                 continue
             if not isinstance(step, (MoveL, MoveC)):
                 return
@@ -1177,10 +1275,10 @@ class _Compiler:
         for j, step in enumerate(self.steps):
             if isinstance(step, Jump) and step.repeat is None and step.target <= j:
                 body = self.steps[step.target:j]
-                if not any(isinstance(s, (MoveJ, MoveL, MoveC, Wait)) or s is None
+                if not any(isinstance(s, (MoveJ, MoveL, MoveC, Wait, WaitDI)) or s is None
                            for s in body):
-                    self.add(step.line, step.col, "this Jump loops forever without any motion or "
-                                                  "Wait in between", Severity.WARNING)
+                    self.add(step.line, step.col, "this Jump loops forever without any motion, "
+                                                  "Wait or WaitDI in between", Severity.WARNING)
 
 
 # Kept for callers that want the canonical keyword list (the HMI's completer).

@@ -5,7 +5,9 @@ Stopped, Error; one transition table), the verdicts of its controls, the
 breakpoints, and the translation of steps into motion commands. It runs in
 its own thread and talks to the worker only through the Cell API; ``Wait``
 becomes a ``Dwell`` in the worker's queue, so it runs on the worker's clock
-(simulated time works).
+(simulated time works). ``WaitDI`` becomes a ``WaitInput`` in the same queue
+(the worker's clock, and Pause, Stop and the E-stop act on it as on a motion);
+``SetDO`` a ``SetOutput`` sent once the statement before it is done.
 
 Decisions (docs/language.md, "3a. Running a program"):
 
@@ -63,7 +65,7 @@ from er50hmi.motion.status import (
     ReplyKind,
     Status,
 )
-from er50hmi.program.model import Jump, MoveC, MoveJ, MoveL, Program, Wait
+from er50hmi.program.model import Jump, MoveC, MoveJ, MoveL, Program, SetDO, Wait, WaitDI
 
 APPROACH_SPEED_PERCENT = 10.0
 # The robot counts as standing at a statement's start within these.
@@ -188,6 +190,8 @@ class _Outcome(Enum):
 
 
 _CALLBACK_NAMES = {"change": "on_change", "step": "on_step", "notice": "on_notice"}
+# A failure names the statement the operator wrote, not the worker's command.
+_STATEMENT_OF = {"Dwell": "Wait", "WaitInput": "WaitDI"}
 
 
 class Executor:
@@ -356,7 +360,8 @@ class Executor:
                     f"{self._last_line})")
         if line not in self._line_step:
             return (f"line {line} holds no statement (declarations, labels and comments do "
-                    "not run): choose a line with a MoveJ, MoveL, MoveC, Wait or Jump")
+                    "not run): choose a line with a MoveJ, MoveL, MoveC, Wait, Jump, SetDO "
+                    "or WaitDI")
         return ""
 
     def can_run_from(self, line: int) -> Verdict:
@@ -654,12 +659,28 @@ class Executor:
             return _Outcome.DONE, ""
         if isinstance(step, Wait):
             return self._motion(mc.Dwell(seconds=step.seconds, tag=step.line), pc)
+        if isinstance(step, WaitDI):
+            return self._motion(mc.WaitInput(channel=step.input, on=step.on,
+                                             timeout_s=step.timeout_s, tag=step.line), pc)
+        if isinstance(step, SetDO):
+            return self._set_output(step)
         if isinstance(step, MoveJ):
             return self._motion(mc.MoveJ(joints_deg=tuple(step.q_deg),
                                          speed_percent=step.speed_pct, tag=step.line), pc)
         if isinstance(step, MoveL | MoveC):
             return self._cartesian(step, pc)
         return _Outcome.FAILED, f"unknown statement {type(step).__name__}"
+
+    def _set_output(self, step: SetDO) -> tuple[_Outcome, str]:
+        with self._lock:
+            if self._state not in (RunState.RUNNING, RunState.STEPPING):
+                return _Outcome.NOT_STARTED, ""
+        r = self.cell.call(mc.SetOutput(channel=step.output, on=step.on, program=True,
+                                        tag=step.line), SETTING_TIMEOUT_S)
+        if r.kind is ReplyKind.DONE:
+            return _Outcome.DONE, ""
+        return _Outcome.FAILED, f"SetDO {step.output}, {'on' if step.on else 'off'} " \
+                                f"{r.kind.value}: {r.reason}"
 
     def _cartesian(self, step: MoveL | MoveC, pc: int) -> tuple[_Outcome, str]:
         ok, why = self._ensure_tool(step)
@@ -801,7 +822,8 @@ class Executor:
                     and not st.lease_alive):
                 self._pause_for_lease(line)
                 return _Outcome.NOT_STARTED, ""
-        what = type(cmd).__name__ + (" (approach)" if approach else "")
+        what = _STATEMENT_OF.get(type(cmd).__name__, type(cmd).__name__) + (
+            " (approach)" if approach else "")
         return _Outcome.FAILED, f"{what} {reply.kind.value}: {reply.reason}"
 
     def _pause_for_lease(self, line: int) -> None:

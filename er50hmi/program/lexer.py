@@ -37,6 +37,8 @@ STATEMENT_KEYWORDS: dict[str, str] = {
     "SPEED": "Speed",
     "TOOL": "Tool",
     "POINT": "Point",
+    "SETDO": "SetDO",
+    "WAITDI": "WaitDI",
 }
 CLAUSE_KEYWORDS: dict[str, str] = {"JOINTS": "joints"}
 CANONICAL: dict[str, str] = {**STATEMENT_KEYWORDS, **CLAUSE_KEYWORDS}

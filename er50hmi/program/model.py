@@ -108,7 +108,29 @@ class Jump:
     repeat: int | None
 
 
-Step = MoveJ | MoveL | MoveC | Wait | Jump
+@dataclass(frozen=True)
+class SetDO:
+    """Switch digital output DO ``output`` (1-based, as on the terminal) on or off."""
+
+    line: int
+    col: int
+    output: int
+    on: bool
+
+
+@dataclass(frozen=True)
+class WaitDI:
+    """Wait until digital input DI ``input`` (1-based) reads ``on``; the program stops
+    with an error after ``timeout_s`` (None: no timeout)."""
+
+    line: int
+    col: int
+    input: int
+    on: bool
+    timeout_s: float | None
+
+
+Step = MoveJ | MoveL | MoveC | Wait | Jump | SetDO | WaitDI
 MOTION_STEPS = (MoveJ, MoveL, MoveC)
 
 

@@ -50,7 +50,7 @@ start: statement
 
 ?statement: command | point
 
-command: (MOVEJ | MOVEL | MOVEC | WAIT | JUMP | SPEED | TOOL) args?
+command: (MOVEJ | MOVEL | MOVEC | WAIT | JUMP | SPEED | TOOL | SETDO | WAITDI) args?
 
 point: POINT NAME _EQUAL tup joints? toolref?
 toolref: TOOL (STRING | NAME)
@@ -67,7 +67,7 @@ lst: LSQB items? RSQB
 items: arg (_COMMA arg)*
 joints: JOINTS tup
 
-%declare NAME NUMBER STRING MOVEJ MOVEL MOVEC WAIT JUMP SPEED TOOL POINT JOINTS
+%declare NAME NUMBER STRING MOVEJ MOVEL MOVEC WAIT JUMP SPEED TOOL POINT JOINTS SETDO WAITDI
 %declare LPAR RPAR LSQB RSQB _COMMA _COLON _EQUAL
 """
 

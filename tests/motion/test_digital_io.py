@@ -43,9 +43,10 @@ def test_operators_force_outputs_in_manual_only() -> None:
     expect(refused, ReplyKind.REJECTED, "only in MANUAL")
     with sim_cell(mode=MANUAL) as cell:
         done(cell, c.SetOutput(channel=1, on=True))
+        done(cell, c.SetOutput(channel=2, on=True, program=True))  # a program: any mode
         st = cell.status()
         events = cell.events()
-    assert st.output_on(1)
+    assert st.output_on(1) and st.output_on(2)
     assert any(e.code == "output" and "DO1 forced on" in e.message for e in events)
 
 

@@ -234,3 +234,17 @@ def test_the_map_pickles() -> None:
 
     assert pickle.loads(pickle.dumps(MAPPING)) == MAPPING
 
+
+
+def test_the_guards_read_the_safety_inputs_from_the_status() -> None:
+    from er50hmi.motion import guards
+    from er50hmi.motion.status import Status
+
+    latched = Status(estop_chain="open", estop_latched=True)
+    assert "chain is open" in guards.can_reset(latched).reason
+    assert guards.can_reset(Status(estop_chain="closed", estop_latched=True))
+    assert "mode key" in guards.can_set_mode(Status(mode_key="MANUAL"), AUTOMATIC).reason
+    assert not guards.can_set_output(Status(mode=AUTOMATIC), program=False)
+    assert guards.can_set_output(Status(mode=MANUAL), program=False)
+    assert guards.can_set_output(Status(mode=AUTOMATIC), program=True)
+    assert not guards.can_set_output(Status(mode=AUTOMATIC, estop_latched=True), program=True)

@@ -4,8 +4,9 @@ Sub-commands: ``kin`` (forward/inverse kinematics), ``check`` (compile
 programs), ``run`` (run a program on the simulated cell, or on the real one
 with ``--bus soem``), ``programs`` (the programs folder), ``points`` (teach
 points of a program file), ``frames`` (tool and user frames of the cell
-folder) and ``master`` (record the drives' offsets at the mechanical zero
-marks into the cell folder's ``cell.toml``). Each command's
+folder), ``master`` (record the drives' offsets at the mechanical zero
+marks into the cell folder's ``cell.toml``) and ``vcell`` (the virtual
+EtherCAT cell on a network interface, ``er50hmi.vcell``). Each command's
 module is imported only when that command runs, so a headless command never
 loads Qt.
 
@@ -260,6 +261,11 @@ def _parser() -> argparse.ArgumentParser:
     mst.add_argument("--yes", action="store_true",
                      help="the robot is at its zero marks: do not ask")
 
+    # Listed for --help; its arguments are the virtual cell's own (see _dispatch).
+    sub.add_parser("vcell", add_help=False,
+                   help="the virtual EtherCAT cell (6 CiA 402 drives and a 16/16 I/O "
+                        "slave) on a network interface: vcell --ifname IF [--drives N] "
+                        "[--control PATH]; Ctrl-C stops it")
     _programs_parsers(sub, common)
     _points_parsers(sub, common, PROGRAM_RULE)
     _frames_parsers(sub, common)
@@ -495,6 +501,12 @@ def _load_robot(path: str | None) -> Robot | None:
 
 
 def _dispatch(argv: Sequence[str] | None) -> int:
+    args_list = list(sys.argv[1:] if argv is None else argv)
+    if args_list[:1] == ["vcell"]:
+        # The virtual cell parses its own arguments (and prints its own --help).
+        from er50hmi.vcell.__main__ import main as vcell_main
+
+        return vcell_main(args_list[1:])
     parser = _parser()
     args = parser.parse_args(argv)
     np.set_printoptions(suppress=True)

@@ -236,3 +236,33 @@ def test_mastering_makes_where_the_robot_stands_the_zero(vcell: VCell, tmp_path:
     with plan_cell(choice).cell(transport="thread") as cell:
         st = cell.status()
     assert max(abs(v) for v in st.joints_deg) < 0.001      # the marks are the zero now
+
+
+def test_er50hmi_vcell_serves_the_bus_and_stops_on_ctrl_c(tmp_path: Path) -> None:
+    import signal
+
+    need_raw_network()
+    tag = secrets.token_hex(3)
+    a, b = f"er50s{tag}a", f"er50s{tag}b"
+    subprocess.run(["ip", "link", "add", a, "type", "veth", "peer", "name", b], check=True)
+    proc = None
+    try:
+        for name in (a, b):
+            subprocess.run(["ip", "link", "set", name, "up"], check=True)
+        proc = subprocess.Popen([sys.executable, "-m", "er50hmi", "vcell", "--ifname", b],
+                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        assert proc.stdout is not None
+        assert proc.stdout.readline().startswith("vcell ready: 7 slaves (6 drives, 1 DIO)")
+        bus = _bus(a)
+        try:
+            assert bus.open().link_ok
+        finally:
+            bus.close()
+        proc.send_signal(signal.SIGINT)
+        assert proc.wait(10) == 0
+        assert "vcell stopped" in proc.stdout.read()
+    finally:
+        if proc is not None and proc.poll() is None:
+            proc.kill()
+            proc.wait(5)
+        subprocess.run(["ip", "link", "del", a], check=False, capture_output=True)

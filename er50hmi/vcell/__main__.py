@@ -42,7 +42,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(f"vcell ready: {len(cell.slaves)} slaves ({len(cell.drives)} drives"
           f"{', 1 DIO' if cell.dio else ''}) on {args.ifname}"
           f"{f', control {args.control}' if args.control else ''}", flush=True)
-    server.serve()
+    try:
+        server.serve()
+    except OSError as exc:
+        print(f"vcell: {exc}", file=sys.stderr)
+        return 1
     print("vcell stopped", flush=True)
     return 0
 

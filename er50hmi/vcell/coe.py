@@ -317,13 +317,15 @@ def emergency(error_code: int, error_register: int, data: bytes = b"") -> bytes:
     return _mbx(payload + data[:5].ljust(5, b"\0"), MBX_TYPE_COE)
 
 
-def _sdo(cmd: int, index: int, sub: int, data4: bytes = b"\0\0\0\0", extra: bytes = b"") -> bytes:
-    payload = struct.pack("<HBHB", COE_SDO_RESPONSE << 12, cmd, index, sub) + data4 + extra
+def _sdo(cmd: int, index: int, sub: int, data4: bytes = b"\0\0\0\0", extra: bytes = b"",
+         service: int = COE_SDO_RESPONSE) -> bytes:
+    payload = struct.pack("<HBHB", service << 12, cmd, index, sub) + data4 + extra
     return _mbx(payload, MBX_TYPE_COE)
 
 
 def _abort(index: int, sub: int, code: int) -> bytes:
-    return _sdo(0x80, index, sub, struct.pack("<I", code))
+    # An abort travels as an SDO *request* (CoE service 2), whichever side sends it.
+    return _sdo(0x80, index, sub, struct.pack("<I", code), service=COE_SDO_REQUEST)
 
 
 class SdoServer:

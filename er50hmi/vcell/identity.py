@@ -111,14 +111,14 @@ DIO_N_OUTPUTS = 16
 DIO_INPUT_BYTES = 2
 DIO_OUTPUT_BYTES = 2
 
-# Default wiring of the virtual cell's inputs (0-based DI numbers). The cell
-# configuration decides the real mapping; these are what the virtual cell
-# starts with: the E-stop chain closed (healthy), nothing else set.
+# Default wiring of the virtual cell's inputs, as bit numbers of the DIO's input
+# word (bit n = cell.toml's DI n+1, which numbers inputs from 1). The cell
+# configuration decides the real mapping; the virtual cell starts with the
+# E-stop chain closed (healthy) and nothing else set.
 DI_ESTOP_CHAIN = 0          # 1 = chain closed (no E-stop)
 DI_ENABLE_MIDDLE = 1        # three-position enabling device, middle position
 DI_ENABLE_PANIC = 2         # enabling device pressed through (panic)
-DI_MODE_AUTO = 3            # mode key switch: AUTO
-DI_MODE_MANUAL = 4          # mode key switch: MANUAL
+DI_MODE_KEY_AUTO = 3        # mode key switch: 1 = AUTOMATIC
 DEFAULT_DI = 1 << DI_ESTOP_CHAIN
 
 # ---- AL status codes the cell produces --------------------------------------------

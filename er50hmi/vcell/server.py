@@ -28,6 +28,7 @@ Commands (``{"cmd": NAME, ...}`` -> ``{"ok": true, ...}`` or
 from __future__ import annotations
 
 import contextlib
+import errno
 import json
 import os
 import selectors
@@ -299,12 +300,22 @@ class CellServer:
                 data, addr = raw.recvfrom(2048)
             except BlockingIOError:
                 return
+            except OSError as exc:
+                if exc.errno == errno.ENETDOWN:
+                    # The interface went down: frames resume when it comes back up.
+                    time.sleep(0.005)
+                    return
+                raise OSError(f"interface {self.ifname!r} failed: {exc.strerror}") from exc
             if addr[2] == PACKET_OUTGOING or len(data) < 14 or data[6] & 0x02:
                 continue  # our own reply, or a frame a slave already processed
             reply = self.cell.handle(bytearray(data))
             if reply is not None:
-                with contextlib.suppress(BlockingIOError):
+                try:
                     raw.send(reply)
+                except (BlockingIOError, OSError) as exc:
+                    if isinstance(exc, BlockingIOError) or exc.errno == errno.ENETDOWN:
+                        continue  # the reply is lost, as on a real wire
+                    raise
 
     def _accept(self, sel: selectors.BaseSelector) -> None:
         assert self._ctl is not None

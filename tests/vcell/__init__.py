@@ -1,0 +1,1 @@
+"""Tests of er50hmi.vcell, the virtual EtherCAT cell."""

@@ -65,14 +65,19 @@ class ProgramHighlighter(QSyntaxHighlighter):
             return
         lexed = tokenize(text)
         toks = lexed.tokens
+        statement = ""  # the keyword of the statement the token is in
         for i, tok in enumerate(toks):
             start = int(tok.start_pos or 0)
             length = int(tok.end_pos or start) - start
             kind = self.kind_of(tok.type)
+            if tok.type in self._statement:
+                statement = tok.type
+            elif tok.type == "SEMI":
+                statement = ""
             if (kind is None and tok.type == "NAME" and i + 1 < len(toks)
                     and toks[i + 1].type == "_COLON" and i == 0):
                 kind = "label"
-            elif (kind is None and tok.type == "NAME" and toks[0].type in _IO_STATEMENTS
+            elif (kind is None and tok.type == "NAME" and statement in _IO_STATEMENTS
                     and str(tok).lower() in ("on", "off")):
                 kind = "clause"
             if kind is not None:

@@ -104,7 +104,7 @@ _U32 = struct.Struct("<I")
 _U64 = struct.Struct("<Q")
 _I64 = struct.Struct("<q")
 # log start, log length, start bit, end bit, phys start, phys bit, type, activate
-_FMMU = struct.Struct("<IHBBHBBBB")
+_FMMU = struct.Struct("<IHBBHBBB")
 
 
 def _overlaps(a0: int, a1: int, b0: int, b1: int) -> bool:

@@ -579,6 +579,10 @@ class MotionWorker(CommandHandlers, threading.Thread):
             return
         self.reset_op = None
         self.drives.fault_reset = False
+        if outcome is OpOutcome.DONE and self.estop_chain == CHAIN_OPEN:
+            # The chain opened while the drives were being reset: the latch stays.
+            outcome, why = OpOutcome.FAILED, ("reset failed: the emergency stop chain "
+                                              "opened during the reset")
         if outcome is OpOutcome.FAILED:
             self._emit(Reply(op.id, ReplyKind.FAILED, why, "Reset"))
             return

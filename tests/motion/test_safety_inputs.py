@@ -248,3 +248,21 @@ def test_the_guards_read_the_safety_inputs_from_the_status() -> None:
     assert guards.can_set_output(Status(mode=MANUAL), program=False)
     assert guards.can_set_output(Status(mode=AUTOMATIC), program=True)
     assert not guards.can_set_output(Status(mode=AUTOMATIC, estop_latched=True), program=True)
+
+
+def test_opening_the_chain_during_a_reset_leaves_the_stop_latched(mapped) -> None:
+    with mapped() as cell:
+        power_on(cell)
+        done(cell, c.InjectFault(kind="drive_fault", axis=2))
+        wait_status(cell, lambda s: s.group_state is GroupState.ERROR_STOP and not s.braking,
+                    5.0, "error stop")
+        # The drives' fault reset takes a cycle or two: the chain opens meanwhile.
+        reset = cell.send(c.Reset())
+        opened = cell.send(c.SetInput(channel=CHAIN, on=False))
+        reply = cell.wait(reset, 5.0)
+        expect(cell.wait(opened, 5.0), ReplyKind.DONE)
+        st = wait_status(cell, lambda s: s.estop_latched and s.estop_chain == "open", 5.0,
+                         "latched")
+    assert st.group_state is GroupState.ERROR_STOP
+    if reply.kind is not ReplyKind.DONE:  # the usual order: both in one cycle's commands
+        expect(reply, ReplyKind.FAILED, "chain opened during the reset")

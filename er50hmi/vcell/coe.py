@@ -20,6 +20,8 @@ BOOL, I8, I16, I32, U8, U16, U32 = 0x01, 0x02, 0x03, 0x04, 0x05, 0x06, 0x07
 VISIBLE_STRING, OCTET_STRING = 0x09, 0x0A
 _INT_TYPES = {BOOL: (1, False), I8: (1, True), I16: (2, True), I32: (4, True),
               U8: (1, False), U16: (2, False), U32: (4, False)}
+# struct format characters of the byte-sized types (what a PDO image is packed with)
+STRUCT_CHARS = {I8: "b", I16: "h", I32: "i", U8: "B", U16: "H", U32: "I"}
 
 # ---- SDO abort codes ------------------------------------------------------------------------
 ABORT_TOGGLE = 0x05030000
@@ -216,6 +218,8 @@ class PdoConfig:
         self.maps: dict[int, list[int]] = {}
         self.assign: dict[int, list[int]] = {0x1C12: list(rx_assign), 0x1C13: list(tx_assign)}
         self.counts: dict[int, int] = {}
+        self.version = 0   # grows with every change, so users may cache the layout
+        self._layouts: dict[str, tuple[int, list[tuple[int, int, int]]]] = {}
         for index, entries in (*rx_maps.items(), *tx_maps.items()):
             self.maps[index] = list(entries) + [0] * (self.MAX_ENTRIES - len(entries))
             self.counts[index] = len(entries)
@@ -261,6 +265,7 @@ class PdoConfig:
         if value:
             self._check_entry(pdo_index, value)
         self.maps[pdo_index][sub - 1] = value
+        self.version += 1
 
     def _set_map_count(self, pdo_index: int, n: int) -> None:
         if n > self.MAX_ENTRIES:
@@ -273,6 +278,7 @@ class PdoConfig:
         if sum(v & 0xFF for v in entries) > 8 * self.MAX_PDO_BYTES:
             raise SdoAbort(ABORT_PDO_LENGTH)
         self.counts[pdo_index] = n
+        self.version += 1
 
     def _set_assign(self, assign_index: int, sub: int, value: int) -> None:
         if self.counts[assign_index]:
@@ -281,6 +287,7 @@ class PdoConfig:
         if value and (value not in self.maps or self._direction(value) != wanted):
             raise SdoAbort(ABORT_VALUE_RANGE)
         self.assign[assign_index][sub - 1] = value
+        self.version += 1
 
     def _set_assign_count(self, assign_index: int, n: int) -> None:
         if n > 4:
@@ -288,14 +295,19 @@ class PdoConfig:
         if any(not v for v in self.assign[assign_index][:n]):
             raise SdoAbort(ABORT_VALUE_RANGE)
         self.counts[assign_index] = n
+        self.version += 1
 
     def layout(self, direction: str) -> list[tuple[int, int, int]]:
         """(index, subindex, bits) of the process data, in order, for "rx" or "tx"."""
+        cached = self._layouts.get(direction)
+        if cached is not None and cached[0] == self.version:
+            return cached[1]
         assign = 0x1C12 if direction == "rx" else 0x1C13
         out = []
         for pdo in self.assign[assign][:self.counts[assign]]:
             for v in self.maps[pdo][:self.counts[pdo]]:
                 out.append((v >> 16, (v >> 8) & 0xFF, v & 0xFF))
+        self._layouts[direction] = (self.version, out)
         return out
 
     def size_bytes(self, direction: str) -> int:

@@ -14,6 +14,8 @@ Faults send a CoE emergency.
 
 from __future__ import annotations
 
+import struct
+
 from er50hmi.fieldbus.bus import MODE_CSP
 from er50hmi.fieldbus.cia402 import ERR_COMM_WATCHDOG, ERR_NONE, DriveState
 from er50hmi.fieldbus.simdrive import SimDrive, SimDriveParams
@@ -24,6 +26,7 @@ from er50hmi.vcell.coe import (
     I32,
     RW,
     RW_PREOP,
+    STRUCT_CHARS,
     U8,
     U16,
     U32,
@@ -104,6 +107,7 @@ class DriveApp:
                              {ids.OD_TXPDO_MAP: ids.CSP_TXPDO_ENTRIES, 0x1A01: ()},
                              (ids.OD_RXPDO_MAP,), (ids.OD_TXPDO_MAP,))
         self.sdo = SdoServer(self.od, ids.MBX_SIZE)
+        self._codecs: dict[str, tuple[int, struct.Struct, list[Entry]]] = {}
 
     def attach(self, esc: Esc) -> None:
         self.esc = esc
@@ -208,28 +212,41 @@ class DriveApp:
         self._publish(esc)
         self._report_fault(esc)
 
+    def _codec(self, direction: str) -> tuple[struct.Struct, list[Entry]]:
+        """The struct and the entries of the current mapping (rebuilt when it changes)."""
+        cached = self._codecs.get(direction)
+        if cached is not None and cached[0] == self.pdo.version:
+            return cached[1], cached[2]
+        fmt = "<"
+        entries: list[Entry] = []
+        for index, sub, bits in self.pdo.layout(direction):
+            if index == 0:
+                fmt += f"{bits // 8}x"   # padding
+                continue
+            e = self.od.entry(index, sub)
+            fmt += STRUCT_CHARS[e.dtype]
+            entries.append(e)
+        codec = struct.Struct(fmt)
+        self._codecs[direction] = (self.pdo.version, codec, entries)
+        return codec, entries
+
     def _take_outputs(self, esc: Esc) -> None:
         buf = esc.sm_buffer(SM_TYPE_OUTPUTS)
         if buf is None:
             return
-        pos = buf[0]
-        mem = esc.mem
-        for index, sub, bits in self.pdo.layout("rx"):
-            n = bits // 8
-            if index:
-                e = self.od.entry(index, sub)
-                e.write(e.decode(bytes(mem[pos:pos + n])))
-            pos += n
+        codec, entries = self._codec("rx")
+        if codec.size > buf[1]:
+            return
+        for e, v in zip(entries, codec.unpack_from(esc.mem, buf[0]), strict=True):
+            e.write(v)
 
     def _publish(self, esc: Esc) -> None:
         buf = esc.sm_buffer(SM_TYPE_INPUTS)
         if buf is None:
             return
-        start, length = buf
-        out = bytearray()
-        for index, sub, bits in self.pdo.layout("tx"):
-            out += self.od.entry(index, sub).encode() if index else bytes(bits // 8)
-        esc.mem[start:start + min(length, len(out))] = out[:length]
+        codec, entries = self._codec("tx")
+        if codec.size <= buf[1]:
+            codec.pack_into(esc.mem, buf[0], *[e.read() for e in entries])
 
     def _report_fault(self, esc: Esc) -> None:
         faulted = self.drive.state in (DriveState.FAULT_REACTION_ACTIVE, DriveState.FAULT)

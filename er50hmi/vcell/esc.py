@@ -162,6 +162,7 @@ class Esc:
         self._fmmus: list[tuple[int, ...]] = []
         self.frames_seen = 0
         self._reset_registers()
+        self._cache_sms()
 
     # ---- power-up register contents ----------------------------------------------------
     def _reset_registers(self) -> None:
@@ -253,8 +254,18 @@ class Esc:
         return start, length, control, self.mem[base + 6]
 
     def sm_enabled(self, n: int) -> bool:
-        _start, length, _control, act = self.sm(n)
-        return bool(act & 1) and length > 0
+        return n in self._enabled_sms
+
+    def _cache_sms(self) -> None:
+        # Every datagram into process RAM consults the enabled SMs: keep them parsed.
+        enabled: dict[int, tuple[int, int, int]] = {}
+        for n in range(N_SM):
+            start, length, control, act = self.sm(n)
+            if act & 1 and length > 0:
+                enabled[n] = (start, start + length, control)
+        self._enabled_sms = enabled
+        self._sm_windows = [(start, end, control) for start, end, control in enabled.values()]
+        self._sm_buffers: dict[int, tuple[int, int] | None] = {}
 
     @property
     def has_mailbox(self) -> bool:
@@ -272,11 +283,16 @@ class Esc:
 
     def sm_buffer(self, sm_type: int) -> tuple[int, int] | None:
         """(start, length) of the enabled SM the SII gives ``sm_type`` (outputs 3, inputs 4)."""
+        if sm_type in self._sm_buffers:
+            return self._sm_buffers[sm_type]
+        found = None
         for n, s in enumerate(self.sii.sync_managers):
             if s.sm_type == sm_type and n < N_SM and self.sm_enabled(n):
-                start, length, _c, _a = self.sm(n)
-                return start, length
-        return None
+                start, end, _c = self._enabled_sms[n]
+                found = (start, end - start)
+                break
+        self._sm_buffers[sm_type] = found
+        return found
 
     def _pd_active(self) -> bool:
         return self.state in (AL_SAFEOP, AL_OP)
@@ -318,12 +334,10 @@ class Esc:
         if ado < PROCESS_RAM:
             self._refresh(ado, min(end, PROCESS_RAM))
         if end > PROCESS_RAM:
-            for n in range(N_SM):
-                if not self.sm_enabled(n):
+            for start, sm_end, control in self._sm_windows:
+                if not (ado < sm_end and start < end):
                     continue
-                start, sm_len, control, _act = self.sm(n)
-                if not _overlaps(ado, end, start, start + sm_len):
-                    continue
+                sm_len = sm_end - start
                 if control & 0x0C == 0x04:
                     return None   # a buffer the master writes cannot be read back
                 if control & 0x03 == 0x02:   # mailbox (slave -> master)
@@ -383,12 +397,10 @@ class Esc:
         p0 = max(ado, PROCESS_RAM)
         mailbox_done = False
         pd_written = False
-        for n in range(N_SM):
-            if not self.sm_enabled(n):
+        for start, sm_end, control in self._sm_windows:
+            if not (p0 < sm_end and start < end):
                 continue
-            start, sm_len, control, _act = self.sm(n)
-            if not _overlaps(p0, end, start, start + sm_len):
-                continue
+            sm_len = sm_end - start
             if control & 0x0C != 0x04:
                 return False   # the master cannot write a buffer it reads
             if control & 0x03 == 0x02:      # mailbox master -> slave
@@ -424,6 +436,7 @@ class Esc:
                 self._compare_system_time(a0, a1)
 
     def _sm_written(self, a0: int, a1: int) -> None:
+        self._cache_sms()
         base = REG_SM0 + 8          # SM1, the mailbox the master reads
         if _overlaps(a0, a1, base, base + 5):
             # Re-programming the read mailbox empties it (SOEM does so in INIT).

@@ -14,6 +14,9 @@ from er50hmi.vcell import identity as ids
 N_SLAVES = 7
 EXPECTED_WKC = 3 * N_SLAVES   # each slave: outputs written (2) + inputs read (1)
 RECEIVE_TIMEOUT_US = 20_000   # a loaded VM delays single frames by several ms
+# The sync-manager watchdog the tests give the slaves: a loaded VM can pause the test
+# process for more than the default 100 ms, which would drop the slaves out of OP.
+TEST_WATCHDOG_MS = 3000.0
 
 
 @contextmanager
@@ -47,8 +50,10 @@ def cycle(m: pysoem.CdefMaster, n: int = 1, period_s: float = 0.001) -> int:
     return wkc
 
 
-def to_op(m: pysoem.CdefMaster) -> None:
-    """From PRE-OP (after config_init) to OP: map, SAFE-OP, process data, OP."""
+def to_op(m: pysoem.CdefMaster, watchdog_ms: float = TEST_WATCHDOG_MS) -> None:
+    """From PRE-OP (after config_init) to OP: watchdog, map, SAFE-OP, process data, OP."""
+    for s in m.slaves:
+        s.set_watchdog("processdata", watchdog_ms)
     m.config_map()
     assert m.state_check(pysoem.SAFEOP_STATE, 2_000_000) == pysoem.SAFEOP_STATE
     safeop_to_op(m)

@@ -21,6 +21,7 @@ from tests.vcell.conftest import RunningCell, require_network, start_cell, stop_
 from tests.vcell.master import (
     EXPECTED_WKC,
     N_SLAVES,
+    TEST_WATCHDOG_MS,
     bring_up,
     cycle,
     enable,
@@ -52,6 +53,10 @@ def test_bring_up_to_op_with_identities_and_working_counter(vcell: RunningCell) 
             assert s.name == ids.DRIVE_NAME
         assert (dio.man, dio.id, dio.rev) == (ids.VENDOR_ID, ids.DIO_PRODUCT_CODE,
                                               ids.DIO_REVISION)
+        assert m.slaves[0].get_watchdog("processdata") == pytest.approx(100.0)  # the default
+        for s in m.slaves:
+            s.set_watchdog("processdata", TEST_WATCHDOG_MS)
+        assert m.slaves[6].get_watchdog("processdata") == pytest.approx(TEST_WATCHDOG_MS)
         assert m.config_map() == 6 * (ids.RXPDO_BYTES + ids.TXPDO_BYTES) + 4
         assert [len(s.output) for s in m.slaves] == [ids.RXPDO_BYTES] * 6 + [2]
         assert [len(s.input) for s in m.slaves] == [ids.TXPDO_BYTES] * 6 + [2]
@@ -221,6 +226,8 @@ def test_lost_frames_and_link_drop_with_watchdog(vcell: RunningCell) -> None:
         assert cycle(m) < 0                 # exactly one frame lost ...
         assert cycle(m) == EXPECTED_WKC     # ... and the next one back
         assert state_of(tx(m.slaves[0])[0]) is DriveState.OPERATION_ENABLED
+        for s in m.slaves:
+            s.set_watchdog("processdata", 100.0)
         vcell.client.link(False)
         assert cycle(m, 3) < 0
         time.sleep(0.3)                     # past the 100 ms sync-manager watchdog

@@ -64,7 +64,8 @@ _NEGATIVE_NUMBER = re.compile(
 # that they match er50hmi.hmi.pages.PAGE_KEYS and er50hmi.hmi.i18n.LANGUAGES). The bus
 # choices are er50hmi.app.BUSES.
 LANGS = ("en", "zh_CN")
-PAGES = ("teach", "jog-joint", "jog-cartesian", "program", "frames", "settings", "events")
+PAGES = ("teach", "jog-joint", "jog-cartesian", "program", "frames", "io", "settings",
+         "events")
 PERIOD_MS_RANGE = (0.5, 20.0)
 
 

@@ -100,10 +100,15 @@ class Header(QFrame):
         self.alarm.clicked.connect(self.alarm_clicked)
         self._mode_label = QLabel()
         self._speed_label = QLabel()
+        # The safety inputs where the cell maps them (hidden where none is).
+        self.safety_inputs = Lamp()
+        self.safety_inputs.setObjectName("safetyInputs")
+        self.safety_inputs.setVisible(False)
 
         # Three short rows rather than two long ones: the window fits a 1280 px screen.
         rows = ([self.connection, self._mode_label, self.mode, self.power, self.group],
-                [self._speed_label, speed_box, self.override, self.tool_frame],
+                [self._speed_label, speed_box, self.override, self.tool_frame,
+                 self.safety_inputs],
                 [self.tcp, self.cycle])
         for r, row in enumerate(rows):
             line = QHBoxLayout()
@@ -190,12 +195,41 @@ class Header(QFrame):
         self.cycle.setText(self.tr("Cycle {0:.1f} ms · p99 {1:.0f} µs · overruns {2}").format(
             cy.period_us / 1000.0, cy.lateness_p99_us, cy.overruns))
         self.tcp.setText("TCP  " + pose_text(s.tcp_pose))
+        self._safety(s)
+
+    def _safety(self, s: Status) -> None:
+        parts: list[str] = []
+        level = "ok"
+        if s.estop_chain:
+            closed = s.estop_chain == "closed"
+            parts.append(self.tr("E-stop chain closed") if closed else
+                         self.tr("E-stop chain OPEN"))
+            level = level if closed else "error"
+        if s.enabling_device:
+            names = {"released": self.tr("released"), "middle": self.tr("middle"),
+                     "panic": self.tr("panic"), "discrepancy": self.tr("discrepancy")}
+            parts.append(self.tr("Enabling {0}").format(
+                names.get(s.enabling_device, s.enabling_device)))
+            if s.enabling_device in ("panic", "discrepancy"):
+                level = "error"
+            elif s.enabling_device != "middle" and level == "ok":
+                level = "warn"
+        if s.mode_key:
+            parts.append(self.tr("Key {0}").format(
+                self.tr("MANUAL") if s.mode_key == "MANUAL" else self.tr("AUTOMATIC")))
+        self.safety_inputs.setVisible(bool(parts))
+        if parts:
+            self.safety_inputs.set_level(level, " · ".join(parts))
+            self.safety_inputs.setToolTip(self.tr(
+                "The hardwired safety inputs as the controller reads them. Software is "
+                "not a safety function: the cell's safety controller and the drives' STO "
+                "are."))
 
     def _on_event(self, ev: Event) -> None:
         if ev.severity is Severity.INFO:
             return
         text = reason_text(ev.message)
-        self.alarm.setText(("⚠ " if ev.severity is Severity.WARNING else "⛔ ")
+        self.alarm.setText(("⚠ " if ev.severity is Severity.WARNING else "✖ ")
                            + (text.splitlines() or [""])[0][:160])
         self.alarm.setToolTip(text[:2000])
         self.alarm.setProperty("severity", ev.severity.value)

@@ -12,6 +12,7 @@ window, so its framebuffer is composed into the widget grab).
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Callable
 from typing import TYPE_CHECKING
 
@@ -246,31 +247,51 @@ class MainWindow(QMainWindow):
     # ---- the 3D view and plots, made after the first frame --------------------------------
     def ensure_views(self) -> None:
         """Make the 3D view and the plots now if they are not made yet."""
+        self._make_view3d()
+        self._make_plots()
+
+    def _make_view3d(self) -> None:
         if self.view3d is None:
             from er50hmi.hmi.view3d import RobotView
 
             self.view3d = RobotView(self.ctx)
             self.view_dock.setWidget(self.view3d)
+
+    def _make_plots(self) -> None:
         if self.plots is None:
             from er50hmi.hmi.plots import PlotsPanel
 
             self.plots = PlotsPanel(self.ctx)
             self.plots_dock.setWidget(self.plots)
 
-    def _schedule_views(self, delay_ms: int) -> None:
-        if not self._views_scheduled:
-            self._views_scheduled = True
-            QTimer.singleShot(delay_ms, self.ensure_views)
+    def _schedule_views(self) -> None:
+        """After the first frame: import pyqtgraph and OpenGL in a background thread (the
+        GUI thread keeps ticking: the heartbeat's 0.5 s must never lapse while the window
+        starts), then make the 3D view and the plots in two separate GUI-thread steps of
+        about 0.1-0.2 s each."""
+        if self._views_scheduled:
+            return
+        self._views_scheduled = True
+        ctl = self.ctx.controller
+
+        def import_views() -> None:
+            try:
+                import er50hmi.hmi.plots
+                import er50hmi.hmi.view3d  # noqa: F401
+            finally:
+                ctl.post(lambda: (self._make_view3d(),
+                                  QTimer.singleShot(0, self._make_plots)))
+
+        threading.Thread(target=import_views, name="hmi-view-imports", daemon=True).start()
 
     def paintEvent(self, e: QPaintEvent) -> None:
         super().paintEvent(e)
-        self._schedule_views(0)
+        self._schedule_views()
 
     def showEvent(self, e: QShowEvent) -> None:
         super().showEvent(e)
         # Where no frame is painted soon (a window shown off screen), they come anyway.
-        QTimer.singleShot(VIEWS_LATEST_MS, self.ensure_views)
-
+        QTimer.singleShot(VIEWS_LATEST_MS, self._schedule_views)
     def changeEvent(self, e: QEvent) -> None:
         if e.type() == QEvent.Type.LanguageChange:
             self.retranslate()

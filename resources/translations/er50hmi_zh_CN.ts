@@ -651,6 +651,109 @@
             <source>Cycle {0:.1f} ms · p99 {1:.0f} µs · overruns {2}</source>
             <translation>周期 {0:.1f} ms · p99 {1:.0f} µs · 超时 {2} 次</translation>
         </message>
+        <message>
+            <source>E-stop chain closed</source>
+            <translation>急停回路闭合</translation>
+        </message>
+        <message>
+            <source>E-stop chain OPEN</source>
+            <translation>急停回路断开</translation>
+        </message>
+        <message>
+            <source>released</source>
+            <translation>松开</translation>
+        </message>
+        <message>
+            <source>middle</source>
+            <translation>中间位</translation>
+        </message>
+        <message>
+            <source>panic</source>
+            <translation>紧急位</translation>
+        </message>
+        <message>
+            <source>discrepancy</source>
+            <translation>不一致</translation>
+        </message>
+        <message>
+            <source>Enabling {0}</source>
+            <translation>使能开关 {0}</translation>
+        </message>
+        <message>
+            <source>Key {0}</source>
+            <translation>钥匙 {0}</translation>
+        </message>
+        <message>
+            <source>The hardwired safety inputs as the controller reads them. Software is not a safety function: the cell's safety controller and the drives' STO are.</source>
+            <translation>控制器读取到的硬接线安全输入。软件不是安全功能：安全功能由工作站的安全控制器和驱动器的 STO 实现。</translation>
+        </message>
+    </context>
+    <context>
+        <name>IoPage</name>
+        <message>
+            <source>I/O</source>
+            <translation>输入/输出</translation>
+        </message>
+        <message>
+            <source>Digital inputs</source>
+            <translation>数字输入</translation>
+        </message>
+        <message>
+            <source>Digital outputs</source>
+            <translation>数字输出</translation>
+        </message>
+        <message>
+            <source>Outputs can be forced in MANUAL; in AUTOMATIC the program sets them (SetDO). Programs wait for inputs with WaitDI.</source>
+            <translation>手动模式下可强制输出；自动模式下由程序设置输出（SetDO）。程序用 WaitDI 等待输入。</translation>
+        </message>
+        <message>
+            <source>Simulated cell: switch an input as its sensor would.</source>
+            <translation>仿真工作站：可像传感器一样切换输入。</translation>
+        </message>
+        <message>
+            <source>E-stop chain</source>
+            <translation>急停回路</translation>
+        </message>
+        <message>
+            <source>enabling device</source>
+            <translation>使能开关</translation>
+        </message>
+        <message>
+            <source>enabling device, panic</source>
+            <translation>使能开关（紧急位）</translation>
+        </message>
+        <message>
+            <source>mode key switch</source>
+            <translation>模式钥匙开关</translation>
+        </message>
+        <message>
+            <source>safety: {0}</source>
+            <translation>安全：{0}</translation>
+        </message>
+        <message>
+            <source>on</source>
+            <translation>开</translation>
+        </message>
+        <message>
+            <source>off</source>
+            <translation>关</translation>
+        </message>
+        <message>
+            <source>Set off</source>
+            <translation>置为关</translation>
+        </message>
+        <message>
+            <source>Set on</source>
+            <translation>置为开</translation>
+        </message>
+        <message>
+            <source>Switch off</source>
+            <translation>关闭</translation>
+        </message>
+        <message>
+            <source>Switch on</source>
+            <translation>打开</translation>
+        </message>
     </context>
     <context>
         <name>JogSession</name>
@@ -2313,6 +2416,10 @@ STOP</source>
             <translation>机器人仍在制动：静止且驱动器下电后再复位</translation>
         </message>
         <message>
+            <source>the emergency stop chain is open: close it (release the E-stop buttons) before the reset</source>
+            <translation>急停回路断开：复位前请先闭合（松开急停按钮）</translation>
+        </message>
+        <message>
             <source>the operating mode can only change at standstill</source>
             <translation>只能在静止时切换操作模式</translation>
         </message>
@@ -2379,6 +2486,10 @@ STOP</source>
         <message>
             <source>not recording</source>
             <translation>未在记录</translation>
+        </message>
+        <message>
+            <source>outputs can be forced only in MANUAL mode (in AUTOMATIC the program sets them)</source>
+            <translation>只有在手动模式下才能强制输出（自动模式下由程序设置）</translation>
         </message>
         <message>
             <source>switch the power off before changing the coupling compensation (the setpoints would jump)</source>
@@ -2477,14 +2588,6 @@ STOP</source>
             <translation>规划此运动后机器人已移动；请重新发送</translation>
         </message>
         <message>
-            <source>hold-to-run released: jog stopping</source>
-            <translation>按住运行已松开：点动正在停止</translation>
-        </message>
-        <message>
-            <source>hold-to-run released: motion paused on its path (resume to continue)</source>
-            <translation>按住运行已松开：运动在路径上暂停（继续即可恢复）</translation>
-        </message>
-        <message>
             <source>emergency stop</source>
             <translation>急停</translation>
         </message>
@@ -2535,6 +2638,10 @@ STOP</source>
         <message>
             <source>the robot is in error stop ({0}): reset first</source>
             <translation>机器人处于错误停止（{0}）：请先复位</translation>
+        </message>
+        <message>
+            <source>the operating mode follows the mode key switch (at {0}): turn the key</source>
+            <translation>运行模式跟随模式钥匙开关（当前为 {0}）：请转动钥匙</translation>
         </message>
         <message>
             <source>already in {0}</source>
@@ -2613,8 +2720,16 @@ STOP</source>
             <translation>第 {0} 行的运动在路径上暂停：请先停止程序，然后从第 {1} 行运行</translation>
         </message>
         <message>
+            <source>MANUAL mode: hold the {0} in its middle position (it is {1})</source>
+            <translation>手动模式：请将{0}保持在中间位（当前为 {1}）</translation>
+        </message>
+        <message>
             <source>unknown command {0}</source>
             <translation>未知命令 {0}</translation>
+        </message>
+        <message>
+            <source>operating mode {0} (set by the {1})</source>
+            <translation>运行模式 {0}（由{1}设定）</translation>
         </message>
         <message>
             <source>internal error while handling {0}: the robot is braking</source>
@@ -2625,8 +2740,36 @@ STOP</source>
             <translation>{0}：正在制动，驱动器将被禁用</translation>
         </message>
         <message>
+            <source>emergency stop: the {0} is open</source>
+            <translation>急停：{0}断开</translation>
+        </message>
+        <message>
+            <source>the {0} was pushed through (panic position): stopped</source>
+            <translation>{0}被按到底（紧急位）：已停止</translation>
+        </message>
+        <message>
+            <source>the {0} was turned to {1} while the robot moved: stopped</source>
+            <translation>机器人运动时{0}被转到 {1}：已停止</translation>
+        </message>
+        <message>
+            <source>{0}: jog stopping</source>
+            <translation>{0}：点动正在停止</translation>
+        </message>
+        <message>
+            <source>{0}: motion paused on its path (resume to continue)</source>
+            <translation>{0}：运动在路径上暂停（继续以恢复）</translation>
+        </message>
+        <message>
+            <source>the {0} is closed again: reset to go on</source>
+            <translation>{0}已重新闭合：复位后继续</translation>
+        </message>
+        <message>
             <source>operating mode {0}</source>
             <translation>操作模式 {0}</translation>
+        </message>
+        <message>
+            <source>DO{0} forced {1} by the operator</source>
+            <translation>操作员将 DO{0} 强制为 {1}</translation>
         </message>
         <message>
             <source>controller lost: {0}</source>

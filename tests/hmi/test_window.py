@@ -165,3 +165,32 @@ def test_estop_key_works_inside_a_modal_dialog_and_a_dialog_ends_a_hold(hmi):
     assert seen["latched"]
     assert not seen["held_in_dialog"], "opening a dialog must end a hold-to-run press"
     assert not hmi.controller.holding
+
+
+def test_start_up_as_er50hmi_does_never_lets_the_heartbeat_lapse(qtbot, tmp_path):
+    """The motion process starts first, the window is built and shown, the 3D view and
+    plots come after the first frame: the GUI thread keeps ticking through all of it,
+    so no 'heartbeat lost' alarm greets the operator."""
+    from er50hmi.app import CellChoice
+    from er50hmi.hmi.main import HmiOptions, build
+    from er50hmi.motion.status import EventCode
+
+    (tmp_path / "cell").mkdir()
+    (tmp_path / "programs").mkdir()
+    opts = HmiOptions(choice=CellChoice(cell_dir=str(tmp_path / "cell")),
+                      programs_dir=str(tmp_path / "programs"), lang="en")
+    _app, window, ctx = build(opts, connect=True)
+    window.confirm_close = lambda: True
+    window.show()
+    try:
+        ctl = ctx.controller
+        qtbot.waitUntil(lambda: ctl.connected and window.plots is not None, timeout=30_000)
+        qtbot.wait(1500)       # past the worker's first-heartbeat grace and the timeout
+        lapses = [e for e in ctl.events if e.code is EventCode.HEARTBEAT]
+        assert not lapses, lapses
+        assert window.view3d is not None and window.view_dock.widget() is window.view3d
+    finally:
+        window.close()
+        ctx.controller.shutdown()
+        window.deleteLater()
+        qtbot.wait(1)

@@ -32,6 +32,9 @@ from __future__ import annotations
 import collections
 import contextlib
 import os
+import select
+import socket
+import stat
 import struct
 import threading
 import time
@@ -65,10 +68,18 @@ STATE_NAMES = {STATE_NONE: "no answer", STATE_INIT: "INIT", STATE_PREOP: "PRE-OP
 SAFEOP_TIMEOUT_S = 2.0
 OP_TIMEOUT_S = 2.0
 _STATE_POLL_US = 10_000   # each state_check holds the interpreter lock this long at most
+# After the wait for the frame (select, which releases the interpreter lock), SOEM's own
+# receive polls this long (µs) for it.
+_RECV_POLL_US = 50
 
 
 class BusStartError(RuntimeError):
     """The bus cannot be brought to cyclic operation; the message says why and what to do."""
+
+
+class _MappingError(BusStartError):
+    """Mapping or a state change failed after the scan matched: tried once more (a
+    mailbox answer that came too late on a loaded machine is not a wrong cell)."""
 
 
 # ---- checks before the interface is opened -------------------------------------------------
@@ -232,7 +243,19 @@ class SoemBus:
         self._out_buf = [bytearray(RX_FORMAT.size) for _ in range(self.n_axes)]
         self._io_buf = bytearray(DIO_FORMAT.size)
         self._expected_wkc = 0
-        self._recv_timeout_us = max(200, int(cfg.cycle_s * 0.5e6))
+        # The answer may take 60 % of the cycle (a real segment answers in ~0.1 ms; the
+        # virtual cell, a Python process, in 0.3..1 ms on a loaded machine).
+        self._recv_timeout_us = max(200, int(cfg.cycle_s * 0.6e6))
+        self._recv_timeout_s = self._recv_timeout_us / 1e6
+        # SOEM's raw socket, waited on with select (see _fast_receive); None: SOEM's own
+        # blocking receive.
+        self._sock_fd: int | None = None
+        self._rlist: list[int] = []
+        self._sock: socket.socket | None = None   # a duplicate of it, to drop late frames
+        self._drain_buf = bytearray(2048)
+        # The cycle's frame and a diagnosis never use the socket at once.
+        self._io_lock = threading.Lock()
+        self._last_exchange = 0.0
         # Per axis: (exact, sign, offset, ratio) of raw = offset + sign * worker * ratio.
         self._scale: list[tuple[bool, int, int, float]] = []
         for i, a in enumerate(cfg.axes):
@@ -288,19 +311,43 @@ class SoemBus:
         if self._io_slave is not None:
             DIO_FORMAT.pack_into(self._io_buf, 0, outputs.digital_out & DIGITAL_MASK)
             self._io_slave.output = bytes(self._io_buf)
-        master.send_processdata()
-        wkc = master.receive_processdata(self._recv_timeout_us)
+        with self._io_lock:
+            wkc = self._send_receive(master, self._rlist)
         self.frames += 1
+        now = time.monotonic()
+        # The window is wall time: a cycle held up (a stalled thread) counts as it lasted.
+        elapsed = max(dt_s, now - self._last_exchange) if self._last_exchange else dt_s
+        self._last_exchange = now
         if wkc >= self._expected_wkc:
             self._unpack(inputs)
             self._watch.good(inputs)
             self._culprit = ""
         else:
             self.misses += 1
-            self._watch.lost(inputs, dt_s, self._who)
+            self._watch.lost(inputs, elapsed, self._who)
             if self._watch.missed_s * 2 >= self._watch.window_s:
                 self._diag_wake.set()   # half the window gone: find out who
         return inputs
+
+    def _send_receive(self, master: Any, rlist: list[int]) -> int:
+        """One frame out and its working counter back (-1: none within the timeout)."""
+        if rlist:
+            # A frame that came back too late for its cycle would wake the wait below
+            # before this cycle's answer: drop it first.
+            while select.select(rlist, (), (), 0.0)[0]:
+                try:
+                    self._sock.recv_into(self._drain_buf)   # type: ignore[union-attr]
+                except OSError:
+                    break
+        master.send_processdata()
+        if rlist:
+            # Wait for the answer without the interpreter lock and to the microsecond
+            # (SOEM's receive sleeps in recv() with a 1 µs SO_RCVTIMEO, which the kernel
+            # rounds up to several ms per lost frame); then SOEM takes it at once. A
+            # late answer is a miss, never a wait longer than the timeout.
+            select.select(rlist, (), (), self._recv_timeout_s)
+            return int(master.receive_processdata(_RECV_POLL_US))
+        return int(master.receive_processdata(self._recv_timeout_us))
 
     def close(self) -> None:
         """Stop the diagnostics, leave OP (INIT) and close the interface."""
@@ -332,6 +379,7 @@ class SoemBus:
         self._reinit_error = ""
 
         def run() -> None:
+            _normal_priority()
             try:
                 self.reinit()
             except Exception as exc:   # the reason stays on the link until the next Reset
@@ -363,12 +411,22 @@ class SoemBus:
         return pysoem.Master()
 
     def _bring_up(self) -> None:
+        try:
+            self._bring_up_once()
+        except _MappingError as first:
+            try:
+                self._bring_up_once()
+            except _MappingError as again:
+                raise BusStartError(str(again)) from first
+
+    def _bring_up_once(self) -> None:
         ifname = self.ifname
         if self._factory is None:
             why = privilege_problem() or interface_problem(ifname)
             if why:
                 raise BusStartError(why)
         master = self._new_master()
+        before = _packet_sockets()
         try:
             master.open(ifname)
         except ConnectionError as exc:
@@ -380,7 +438,24 @@ class SoemBus:
             with contextlib.suppress(Exception):
                 master.close()
             raise
+        self._release_socket()
+        if self._factory is None:
+            new = sorted(_packet_sockets() - before)
+            if len(new) == 1:
+                # Non-blocking from now on: SOEM's receive then polls instead of sleeping
+                # in recv(); exchange() waits with select.
+                os.set_blocking(new[0], False)
+                self._sock_fd = new[0]
+                self._sock = socket.socket(fileno=os.dup(new[0]))
+                self._rlist = [new[0]]
         self._master = master
+
+    def _release_socket(self) -> None:
+        self._rlist = []
+        self._sock_fd = None
+        if self._sock is not None:
+            self._sock.close()   # the duplicate only; SOEM closes its own
+            self._sock = None
 
     def _configure(self, master: Any, ifname: str) -> None:
         cfg = self.cfg
@@ -407,9 +482,9 @@ class SoemBus:
         try:
             master.config_map()
         except Exception as exc:
-            raise BusStartError(f"mapping the process data failed: {_exc_text(exc)}") from None
+            raise _MappingError(f"mapping the process data failed: {_exc_text(exc)}") from None
         if setup_errors:
-            raise BusStartError("the CSP process data could not be assigned: "
+            raise _MappingError("the CSP process data could not be assigned: "
                                 + "; ".join(setup_errors))
         self._drives = [slaves[a.slave - 1] for a in cfg.axes]
         io_pos = cfg.io.slave
@@ -418,7 +493,7 @@ class SoemBus:
             need = TX_FORMAT.size + (FE_FORMAT.size if self._fe_mapped[i] else 0)
             got_in, got_out = len(d.input), len(d.output)
             if got_in < need or got_out < RX_FORMAT.size:
-                raise BusStartError(
+                raise _MappingError(
                     f"{cfg.slave_label(cfg.axes[i].slave)}: {got_out} output / {got_in} input "
                     f"bytes mapped, {RX_FORMAT.size} / {need} needed for CSP")
         if self._io_slave is not None and (len(self._io_slave.input) < 2
@@ -476,7 +551,7 @@ class SoemBus:
                 code = int(s.al_status)
                 stuck.append(f"{self.cfg.slave_label(pos)} is in {state_text(int(s.state))}"
                              + (f", {al_status_text(code)}" if code else ""))
-        raise BusStartError(f"the segment did not reach {name} within {timeout_s:g} s: "
+        raise _MappingError(f"the segment did not reach {name} within {timeout_s:g} s: "
                             + ("; ".join(stuck) or "no slave says why"))
 
     def _pdo_setup(self, master: Any, pos: int, axis: int, spec: SlaveSpec,
@@ -568,11 +643,14 @@ class SoemBus:
         self._diag_wake.clear()
 
     def _diagnose_loop(self) -> None:
+        _normal_priority()
         while not self._diag_stop.is_set():
             self._diag_wake.wait(1.0)
             if self._diag_stop.is_set():
                 return
-            if not self._diag_wake.is_set():
+            # Woken (a miss, a new error code), or once a second while a drive is faulted:
+            # its emergency may come after the first look.
+            if not self._diag_wake.is_set() and not any(self._inputs.error_code):
                 continue
             self._diag_wake.clear()
             with contextlib.suppress(Exception):
@@ -582,6 +660,19 @@ class SoemBus:
     def diagnose(self) -> str:
         """Read the slaves' states, AL status codes and the drives' emergencies; name the
         first slave that is not in OP (or '' when all are). Not for the cycle."""
+        with self._io_lock:
+            fd = self._sock_fd
+            if fd is not None:
+                # SOEM's blocking receive sleeps while it waits: a diagnosis of a dead
+                # segment must not spin the CPU the virtual cell (or anything) needs.
+                os.set_blocking(fd, True)
+            try:
+                return self._diagnose()
+            finally:
+                if fd is not None:
+                    os.set_blocking(fd, False)
+
+    def _diagnose(self) -> str:
         master = self._master
         if master is None:
             return ""
@@ -618,6 +709,7 @@ class SoemBus:
             if e and e != self._last_errors[i]:
                 self._messages.append(f"{cfg.slave_label(cfg.axes[i].slave)}: error code "
                                       f"0x{e:04X} ({error_text(e)})")
+            if e:
                 with contextlib.suppress(Exception):
                     d.mbx_receive()   # a CoE emergency comes through the handler
             self._last_errors[i] = e
@@ -628,6 +720,7 @@ class SoemBus:
     def _shutdown_master(self) -> None:
         master = self._master
         self._master = None
+        self._release_socket()
         if master is None:
             return
         with contextlib.suppress(Exception):
@@ -635,6 +728,37 @@ class SoemBus:
             master.write_state()
         with contextlib.suppress(Exception):
             master.close()
+
+
+def _normal_priority() -> None:
+    """The calling thread leaves real-time scheduling (it inherited the motion process's
+    SCHED_FIFO): diagnosis and bring-up wait on the network and must never starve others."""
+    with contextlib.suppress(AttributeError, OSError):
+        os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+
+
+def _packet_sockets() -> set[int]:
+    """The file descriptors of this process's AF_PACKET sockets (SOEM's raw socket is the
+    one that appears when the master opens the interface)."""
+    out: set[int] = set()
+    try:
+        names = os.listdir("/proc/self/fd")
+    except OSError:
+        return out
+    for name in names:
+        try:
+            fd = int(name)
+            if not stat.S_ISSOCK(os.fstat(fd).st_mode):
+                continue
+            probe = socket.socket(fileno=os.dup(fd))
+        except (OSError, ValueError):
+            continue
+        try:
+            if probe.family == socket.AF_PACKET:
+                out.add(fd)
+        finally:
+            probe.close()
+    return out
 
 
 def _write_mapping(write: Callable[..., Any], pdo: int,

@@ -14,7 +14,7 @@ import subprocess
 import sys
 import time
 from collections.abc import Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import pytest
@@ -28,6 +28,10 @@ from tests.fieldbus.test_soem_net import need_raw_network
 
 ROBOT = load_robot()
 DT = 0.002
+# The virtual cell is a Python process: on a loaded two-core machine it stalls for a few
+# tens of ms now and then, so the controller tests give the bus a wider lost-frame window
+# than a real cell's 20 ms (the window itself is tested at the bus level below).
+VCELL_WINDOW_MS = 150
 
 
 @dataclass
@@ -81,10 +85,23 @@ def vcell(tmp_path: Path) -> Iterator[VCell]:
         subprocess.run(["ip", "link", "del", a], check=False, capture_output=True)
 
 
+def _cell_dir(tmp_path: Path, ifname: str) -> str:
+    """A cell folder whose cell.toml is the defaults on ``ifname`` with the wider window."""
+    from er50hmi.cellconfig import CELL_FILE, render_cell_config
+
+    cfg = default_config(ROBOT.model.gear_ratio, ROBOT.model.encoder_counts_per_rev,
+                         ifname=ifname)
+    text = render_cell_config(cfg).replace("lost_frame_window_ms = 20",
+                                           f"lost_frame_window_ms = {VCELL_WINDOW_MS}")
+    (tmp_path / CELL_FILE).write_text(text)
+    return str(tmp_path)
+
+
 def _bus(ifname: str) -> SoemBus:
     cfg = default_config(ROBOT.model.gear_ratio, ROBOT.model.encoder_counts_per_rev,
                          ifname=ifname)
-    return SoemBus(cfg, ROBOT.counts_per_deg)
+    return SoemBus(replace(cfg, lost_frame_window_s=VCELL_WINDOW_MS / 1000),
+                   ROBOT.counts_per_deg)
 
 
 def _cycles(bus: SoemBus, out: BusOutputs, n: int) -> BusInputs:
@@ -169,12 +186,13 @@ def test_a_lost_link_names_the_slaves_and_reinit_brings_them_back(vcell: VCell) 
         before = list(inputs.position_actual)
         with vcell.client() as vc:
             vc.link(False)
+            t0 = time.monotonic()
             n = 0
-            while inputs.link_ok and n < 200:
+            while inputs.link_ok and n < 500:
                 inputs = _cycles(bus, out, 1)
                 n += 1
             assert not inputs.link_ok
-            assert n * DT >= 0.020                        # not before the window
+            assert time.monotonic() - t0 >= VCELL_WINDOW_MS / 1000   # not before the window
             assert "stopped answering" in inputs.link_error
             assert "slave 1 (A1)" in inputs.link_error
             vc.link(True)
@@ -191,7 +209,7 @@ def test_the_controller_moves_the_virtual_drives(vcell: VCell, tmp_path: Path) -
     from er50hmi.motion import commands as c
     from er50hmi.motion.status import ReplyKind
 
-    plan = plan_cell(CellChoice(bus="soem", ifname=vcell.ifname, cell_dir=str(tmp_path)))
+    plan = plan_cell(CellChoice(bus="soem", cell_dir=_cell_dir(tmp_path, vcell.ifname)))
     target = (10.0, -20.0, 15.0, 5.0, -10.0, 20.0)
     with plan.cell(transport="process", mode=c.OperatingMode.AUTOMATIC) as cell:
         r = cell.call(c.Power(on=True), 10.0)
@@ -207,18 +225,18 @@ def test_the_controller_moves_the_virtual_drives(vcell: VCell, tmp_path: Path) -
         r = cell.call(c.Power(on=False), 10.0)
         assert r.kind is ReplyKind.DONE, r.reason
     assert not [p for p in os.listdir(tmp_path) if p.endswith(".tmp")]
+    assert plan.bus_config is not None
+    assert plan.bus_config.lost_frame_window_s == VCELL_WINDOW_MS / 1000
 
 
 def test_mastering_makes_where_the_robot_stands_the_zero(vcell: VCell, tmp_path: Path) -> None:
     from er50hmi.app import CellChoice, plan_cell
-    from er50hmi.cellconfig import CELL_FILE, load_cell_config, render_cell_config
+    from er50hmi.cellconfig import CELL_FILE, load_cell_config
     from er50hmi.motion import commands as c
     from er50hmi.motion.status import ReplyKind
 
-    cfg = default_config(ROBOT.model.gear_ratio, ROBOT.model.encoder_counts_per_rev,
-                         ifname=vcell.ifname)
-    (tmp_path / CELL_FILE).write_text(render_cell_config(cfg))
-    choice = CellChoice(bus="soem", cell_dir=str(tmp_path))
+    choice = CellChoice(bus="soem", cell_dir=_cell_dir(tmp_path, vcell.ifname))
+    before = (tmp_path / CELL_FILE).read_text()
     target = (5.0, -3.0, 4.0, 2.0, -6.0, 8.0)   # the "zero marks" of this test
     with plan_cell(choice).cell(transport="process", mode=c.OperatingMode.AUTOMATIC) as cell:
         assert cell.call(c.Power(on=True), 10.0).kind is ReplyKind.DONE
@@ -232,7 +250,7 @@ def test_mastering_makes_where_the_robot_stands_the_zero(vcell: VCell, tmp_path:
     mastered = load_cell_config(tmp_path, ROBOT.model.gear_ratio,
                                 ROBOT.model.encoder_counts_per_rev)
     assert mastered is not None and mastered.offsets != (0,) * 6
-    assert (tmp_path / "cell.toml.bak").read_text() == render_cell_config(cfg)
+    assert (tmp_path / "cell.toml.bak").read_text() == before
     with plan_cell(choice).cell(transport="thread") as cell:
         st = cell.status()
     assert max(abs(v) for v in st.joints_deg) < 0.001      # the marks are the zero now
@@ -266,3 +284,39 @@ def test_er50hmi_vcell_serves_the_bus_and_stops_on_ctrl_c(tmp_path: Path) -> Non
             proc.kill()
             proc.wait(5)
         subprocess.run(["ip", "link", "del", a], check=False, capture_output=True)
+
+
+def test_a_drive_fault_stops_the_group_and_reset_recovers(vcell: VCell,
+                                                         tmp_path: Path) -> None:
+    from er50hmi.app import CellChoice, plan_cell
+    from er50hmi.motion import commands as c
+    from er50hmi.motion.status import ErrorKind, GroupState, ReplyKind
+
+    plan = plan_cell(CellChoice(bus="soem", cell_dir=_cell_dir(tmp_path, vcell.ifname)))
+    with plan.cell(transport="process", mode=c.OperatingMode.AUTOMATIC) as cell:
+        assert cell.call(c.Power(on=True), 10.0).kind is ReplyKind.DONE
+        with vcell.client() as vc:
+            vc.drive_fault(1, 0x5400)
+        st = cell.wait_until(lambda s: s.group_state is GroupState.ERROR_STOP, 5.0)
+        assert st is not None and st.error_kind is ErrorKind.DRIVE_FAULT
+        assert "A2" in st.error and "0x5400" in st.error
+        r = cell.call(c.Reset(), 10.0)
+        assert r.kind is ReplyKind.DONE, r.reason
+        st = cell.wait_until(lambda s: s.group_state is not GroupState.ERROR_STOP, 5.0)
+        assert st is not None and st.drive_errors == (0,) * 6
+
+
+def test_the_virtual_cell_killed_stops_the_group_naming_the_segment(vcell: VCell,
+                                                                   tmp_path: Path) -> None:
+    from er50hmi.app import CellChoice, plan_cell
+    from er50hmi.motion import commands as c
+    from er50hmi.motion.status import ErrorKind, GroupState, ReplyKind
+
+    plan = plan_cell(CellChoice(bus="soem", cell_dir=_cell_dir(tmp_path, vcell.ifname)))
+    with plan.cell(transport="process", mode=c.OperatingMode.AUTOMATIC) as cell:
+        assert cell.call(c.Power(on=True), 10.0).kind is ReplyKind.DONE
+        vcell.kill()
+        st = cell.wait_until(lambda s: s.group_state is GroupState.ERROR_STOP, 5.0)
+        assert st is not None and st.error_kind is ErrorKind.COMM_LOSS
+        assert "stopped answering" in st.error
+        assert f"the lost-frame window is {VCELL_WINDOW_MS} ms" in st.error

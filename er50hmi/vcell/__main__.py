@@ -23,12 +23,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--control", metavar="PATH", help="Unix socket for fault injection")
     p.add_argument("--no-emergencies", action="store_true",
                    help="drives do not send CoE emergency messages on faults")
+    p.add_argument("--complete-access", action="store_true",
+                   help="drives advertise SDO complete access (SOEM then reads the PDO "
+                        "configuration that way)")
     args = p.parse_args(argv)
 
     from er50hmi.vcell.server import CellServer, VirtualCell
     try:
         cell = VirtualCell(args.drives, dio=not args.no_dio,
-                           emergencies=not args.no_emergencies)
+                           emergencies=not args.no_emergencies,
+                           complete_access=args.complete_access)
         server = CellServer(cell, args.ifname, args.control)
     except (ValueError, OSError) as exc:
         print(f"vcell: {exc}", file=sys.stderr)

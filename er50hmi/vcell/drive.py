@@ -43,6 +43,7 @@ from er50hmi.vcell.sii import (
     COE_DETAIL_PDO_ASSIGN,
     COE_DETAIL_PDO_CONFIG,
     COE_DETAIL_SDO,
+    COE_DETAIL_SDO_CA,
     FMMU_INPUTS,
     FMMU_MBX_STATE,
     FMMU_OUTPUTS,
@@ -64,7 +65,10 @@ _TYPES = {ids.OD_CONTROLWORD: U16, ids.OD_TARGET_POSITION: I32, ids.OD_MODE_OF_O
           ids.OD_ERROR_CODE: U16, ids.OD_FOLLOWING_ERROR: I32}
 
 
-def drive_sii(identity: ids.Identity = ids.DRIVE_IDENTITY) -> SiiDescription:
+def drive_sii(identity: ids.Identity = ids.DRIVE_IDENTITY, *,
+              complete_access: bool = False) -> SiiDescription:
+    """The drive's SII; ``complete_access`` advertises SDO complete access (SOEM then reads
+    the PDO configuration with complete-access uploads)."""
     def pdo(index: int, sm: int, entries: tuple[tuple[int, int, int], ...]) -> SiiPdo:
         return SiiPdo(index, sm, tuple(SiiPdoEntry(i, s, b, _TYPES[i]) for i, s, b in entries))
 
@@ -72,7 +76,8 @@ def drive_sii(identity: ids.Identity = ids.DRIVE_IDENTITY) -> SiiDescription:
         identity=identity, name=ids.DRIVE_NAME, order="ER50-VDRIVE",
         mailbox_out=(ids.MBX_OUT_ADDR, ids.MBX_SIZE), mailbox_in=(ids.MBX_IN_ADDR, ids.MBX_SIZE),
         mailbox_protocols=MBX_PROTO_COE,
-        coe_details=COE_DETAIL_SDO | COE_DETAIL_PDO_ASSIGN | COE_DETAIL_PDO_CONFIG,
+        coe_details=COE_DETAIL_SDO | COE_DETAIL_PDO_ASSIGN | COE_DETAIL_PDO_CONFIG
+        | (COE_DETAIL_SDO_CA if complete_access else 0),
         sync_managers=(
             SiiSyncManager(ids.MBX_OUT_ADDR, ids.MBX_SIZE, 0x26, 0x01, SM_TYPE_MBX_OUT),
             SiiSyncManager(ids.MBX_IN_ADDR, ids.MBX_SIZE, 0x22, 0x01, SM_TYPE_MBX_IN),

@@ -21,18 +21,33 @@ class Segment:
 
     def __init__(self, slaves: list[Esc]) -> None:
         self.slaves = slaves
+        self.connected = len(slaves)
         for i, s in enumerate(slaves):
             s.position = i
-            s.downstream = len(slaves) - 1 - i
+        self._wire()
+
+    def _wire(self) -> None:
+        for i, s in enumerate(self.slaves):
+            s.downstream = max(0, self.connected - 1 - i)
+
+    def break_cable(self, position: int | None) -> None:
+        """Cut the cable in front of ``position`` (None: repair it).
+
+        The slave before the cut closes its port 1, so frames still come back, through
+        the slaves before the cut only; the slaves after it see nothing.
+        """
+        self.connected = len(self.slaves) if position is None else position
+        self._wire()
 
     def process(self, frame: bytearray, now_ns: int) -> list[f.Datagram]:
-        """Run ``frame`` through every slave in place; its datagrams, processed."""
+        """Run ``frame`` through every connected slave in place; its datagrams, processed."""
         datagrams = f.parse_frame(frame)
-        for s in self.slaves:
+        reached = self.slaves[:self.connected]
+        for s in reached:
             s.begin_frame(now_ns)
             for d in datagrams:
                 self._datagram(s, d)
-        for s in self.slaves:
+        for s in reached:
             s.end_frame()
         return datagrams
 

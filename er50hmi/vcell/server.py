@@ -21,6 +21,8 @@ Commands (``{"cmd": NAME, ...}`` -> ``{"ok": true, ...}`` or
 - ``link`` up=true|false (down: every frame is swallowed)
 - ``drop_frames`` count (the next ``count`` frames are lost)
 - ``leave_op`` position, code=0x001B (SAFE-OP with the error indicator)
+- ``cable_break`` position (the slaves from ``position`` on are cut off; frames come
+  back through the ones before), ``cable_break`` position=null repairs it
 - ``set_identity`` position, vendor_id / product_code / revision (any of them)
 - ``set_di`` bit, value; ``set_inputs`` value (all 16 DI); ``get_outputs``
 """
@@ -55,7 +57,7 @@ class VirtualCell:
     """The slaves and the fault state, independent of any socket (unit tests use it)."""
 
     def __init__(self, n_drives: int = 6, *, dio: bool = True, robot: Any = None,
-                 emergencies: bool = True) -> None:
+                 emergencies: bool = True, complete_access: bool = False) -> None:
         if isinstance(n_drives, bool) or not isinstance(n_drives, int) \
                 or not 0 <= n_drives <= MAX_N_DRIVES:
             raise ValueError(f"number of drives {n_drives!r} must be within 0..{MAX_N_DRIVES}")
@@ -70,7 +72,7 @@ class VirtualCell:
         for i in range(n_drives):
             app = DriveApp(drive_params(robot, i % N_AXES), axes[i % N_AXES],
                            emergencies=emergencies)
-            esc = Esc(i, drive_sii(), app, has_dc=True)
+            esc = Esc(i, drive_sii(complete_access=complete_access), app, has_dc=True)
             app.attach(esc)
             self.drives.append(app)
             slaves.append(esc)
@@ -173,6 +175,7 @@ class VirtualCell:
                            "rx_mapping": app.pdo.layout("rx"),
                            "tx_mapping": app.pdo.layout("tx")})
         out: dict[str, Any] = {"slaves": slaves, "drives": drives, "link_up": self.link_up,
+                               "connected": self.segment.connected,
                                "frames_in": self.frames_in, "frames_out": self.frames_out,
                                "frames_dropped": self.frames_dropped}
         if self.dio is not None:
@@ -202,6 +205,11 @@ class VirtualCell:
     def _leave_op(self, position: int, code: int = ids.AL_SM_WATCHDOG) -> None:
         self._slave(position).fail(AL_SAFEOP, int(code))
 
+    def _cable_break(self, position: int | None) -> None:
+        if position is not None:
+            self._slave(position)
+        self.segment.break_cable(position)
+
     def _set_identity(self, position: int, vendor_id: int | None = None,
                       product_code: int | None = None, revision: int | None = None) -> None:
         s = self._slave(position)
@@ -224,6 +232,7 @@ class VirtualCell:
         "ping": _ping, "status": _status, "drive_fault": _drive_fault,
         "clear_drive_fault": _clear_drive_fault, "following_error": _following_error,
         "link": _link, "drop_frames": _drop_frames, "leave_op": _leave_op,
+        "cable_break": _cable_break,
         "set_identity": _set_identity, "set_di": _set_di, "set_inputs": _set_inputs,
         "get_outputs": _get_outputs,
     }
@@ -424,6 +433,9 @@ class VCellClient:
     def leave_op(self, position: int, code: int = ids.AL_SM_WATCHDOG) -> None:
         self.call("leave_op", position=position, code=code)
 
+    def cable_break(self, position: int | None) -> None:
+        self.call("cable_break", position=position)
+
     def set_identity(self, position: int, *, vendor_id: int | None = None,
                      product_code: int | None = None, revision: int | None = None) -> None:
         self.call("set_identity", position=position, vendor_id=vendor_id,
@@ -442,9 +454,4 @@ class VCellClient:
         self.call("shutdown")
 
 
-def build_cell(n_drives: int = 6, *, dio: bool = True, emergencies: bool = True,
-               robot: Any = None) -> VirtualCell:
-    return VirtualCell(n_drives, dio=dio, robot=robot, emergencies=emergencies)
-
-
-__all__: Sequence[str] = ("CellServer", "VCellClient", "VCellError", "VirtualCell", "build_cell")
+__all__: Sequence[str] = ("CellServer", "VCellClient", "VCellError", "VirtualCell")

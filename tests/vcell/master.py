@@ -50,10 +50,28 @@ def cycle(m: pysoem.CdefMaster, n: int = 1, period_s: float = 0.001) -> int:
     return wkc
 
 
+def set_watchdog(slave: pysoem.CdefSlave, ms: float) -> None:
+    """The process-data watchdog of ``slave``; retried, because pysoem gives this register
+    write a fixed 4 ms, which a loaded VM sometimes exceeds."""
+    for attempt in range(5):
+        try:
+            slave.set_watchdog("processdata", ms)
+            return
+        except pysoem.WkcError:
+            if attempt == 4:
+                raise
+
+
+def wkc_seen(m: pysoem.CdefMaster, wkc: int = EXPECTED_WKC, tries: int = 20) -> bool:
+    """True once an exchange returns ``wkc`` (a loaded VM delays a single frame now and
+    then past the receive timeout: that exchange reads -1)."""
+    return any(cycle(m) == wkc for _ in range(tries))
+
+
 def to_op(m: pysoem.CdefMaster, watchdog_ms: float = TEST_WATCHDOG_MS) -> None:
     """From PRE-OP (after config_init) to OP: watchdog, map, SAFE-OP, process data, OP."""
     for s in m.slaves:
-        s.set_watchdog("processdata", watchdog_ms)
+        set_watchdog(s, watchdog_ms)
     m.config_map()
     assert m.state_check(pysoem.SAFEOP_STATE, 2_000_000) == pysoem.SAFEOP_STATE
     safeop_to_op(m)

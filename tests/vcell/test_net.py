@@ -30,8 +30,10 @@ from tests.vcell.master import (
     run_until,
     safeop_to_op,
     set_rx,
+    set_watchdog,
     to_op,
     tx,
+    wkc_seen,
 )
 
 pytestmark = pytest.mark.usefixtures("timeouts")
@@ -55,18 +57,18 @@ def test_bring_up_to_op_with_identities_and_working_counter(vcell: RunningCell) 
                                               ids.DIO_REVISION)
         assert m.slaves[0].get_watchdog("processdata") == pytest.approx(100.0)  # the default
         for s in m.slaves:
-            s.set_watchdog("processdata", TEST_WATCHDOG_MS)
+            set_watchdog(s, TEST_WATCHDOG_MS)
         assert m.slaves[6].get_watchdog("processdata") == pytest.approx(TEST_WATCHDOG_MS)
         assert m.config_map() == 6 * (ids.RXPDO_BYTES + ids.TXPDO_BYTES) + 4
         assert [len(s.output) for s in m.slaves] == [ids.RXPDO_BYTES] * 6 + [2]
         assert [len(s.input) for s in m.slaves] == [ids.TXPDO_BYTES] * 6 + [2]
         assert m.state_check(pysoem.SAFEOP_STATE, 2_000_000) == pysoem.SAFEOP_STATE
         assert m.expected_wkc == EXPECTED_WKC
-        assert cycle(m) == EXPECTED_WKC
+        assert wkc_seen(m)
         safeop_to_op(m)
         m.read_state()
         assert [s.state for s in m.slaves] == [pysoem.OP_STATE] * N_SLAVES
-        assert cycle(m, 5) == EXPECTED_WKC
+        assert wkc_seen(m)
 
 
 def test_controlword_sequence_enables_and_position_follows_target(vcell: RunningCell) -> None:
@@ -184,7 +186,7 @@ def test_dc_system_time_and_sync0(vcell: RunningCell) -> None:
         for d in m.slaves[:6]:
             d.dc_sync(True, 1_000_000)
         to_op(m)
-        assert cycle(m, 3) == EXPECTED_WKC   # the FRMW on 0x0910 rides along
+        assert wkc_seen(m)                   # the FRMW on 0x0910 rides along
         t0 = m.dc_time
         cycle(m, 20)
         since_2000_ns = (time.time() - 946_684_800) * 1e9
@@ -223,20 +225,23 @@ def test_lost_frames_and_link_drop_with_watchdog(vcell: RunningCell) -> None:
         bring_up(m)
         enable(m, m.slaves[0])
         vcell.client.drop_frames(1)
-        assert cycle(m) < 0                 # exactly one frame lost ...
-        assert cycle(m) == EXPECTED_WKC     # ... and the next one back
+        assert cycle(m) < 0                 # one frame lost ...
+        # ... and the next ones back (a loaded VM may delay one past the receive timeout).
+        assert wkc_seen(m)
+        assert vcell.client.status()["frames_dropped"] == 1
         assert state_of(tx(m.slaves[0])[0]) is DriveState.OPERATION_ENABLED
         for s in m.slaves:
-            s.set_watchdog("processdata", 100.0)
+            set_watchdog(s, 100.0)
         vcell.client.link(False)
         assert cycle(m, 3) < 0
         time.sleep(0.3)                     # past the 100 ms sync-manager watchdog
         vcell.client.link(True)
-        assert cycle(m, 3) == EXPECTED_WKC
+        assert wkc_seen(m)
         m.read_state()
         assert all(s.state == pysoem.SAFEOP_STATE | pysoem.STATE_ERROR for s in m.slaves)
         assert all(s.al_status == 0x001B for s in m.slaves)
-        assert state_of(tx(m.slaves[0])[0]) is DriveState.FAULT
+        # The inputs lag one exchange, and the fault reaction takes one drive cycle.
+        assert run_until(m, lambda: state_of(tx(m.slaves[0])[0]) is DriveState.FAULT)
         assert tx(m.slaves[0])[3] == 0x8130  # the drive's communication watchdog
 
 
@@ -268,3 +273,41 @@ def test_sigint_stops_cleanly(veth: tuple[str, str]) -> None:
     assert rc.proc.wait(timeout=10) == 0
     assert not os.path.exists(rc.control_path)
     assert stop_cell(rc) == 0
+
+
+def test_cable_break_cuts_off_the_slaves_behind_it(vcell: RunningCell) -> None:
+    with opened(vcell.ifname) as m:
+        bring_up(m)
+        vcell.client.cable_break(3)
+        assert wkc_seen(m, 3 * 3)           # the first three slaves still answer
+        m.read_state()
+        assert [s.state for s in m.slaves[:3]] == [pysoem.OP_STATE] * 3
+        assert [s.state for s in m.slaves[3:]] == [pysoem.NONE_STATE] * 4
+        vcell.client.cable_break(None)
+        assert wkc_seen(m)
+        m.read_state()
+        assert [s.state for s in m.slaves] == [pysoem.OP_STATE] * N_SLAVES
+
+
+def test_complete_access_pdo_configuration(veth: tuple[str, str]) -> None:
+    master_if, cell_if = veth
+    rc = start_cell(cell_if, master_if, "--complete-access")
+    try:
+        with opened(master_if) as m:
+            assert m.config_init() == N_SLAVES
+            d = m.slaves[0]
+            assert struct.unpack_from("<BxH", d.sdo_read(0x1C13, 0, ca=True)) == \
+                (1, ids.OD_TXPDO_MAP)
+            rx = d.sdo_read(0x1600, 0, ca=True)
+            assert struct.unpack_from("<Bx3I", rx) == (3, *ids.CSP_RXPDO_ENTRIES)
+            # Drop the following error from every drive's TxPDO in one complete-access write.
+            tx_entries = ids.CSP_TXPDO_ENTRIES[:4]
+            for s in m.slaves[:6]:
+                s.sdo_write(0x1A00, 0, struct.pack("<Bx8I", 4, *tx_entries, 0, 0, 0, 0),
+                            ca=True)
+            to_op(m)
+            assert [len(s.input) for s in m.slaves] == [ids.TXPDO_BYTES - 4] * 6 + [2]
+            assert [len(s.output) for s in m.slaves] == [ids.RXPDO_BYTES] * 6 + [2]
+            assert wkc_seen(m)
+    finally:
+        assert stop_cell(rc) == 0

@@ -204,7 +204,8 @@ def test_a_lost_link_names_the_slaves_and_reinit_brings_them_back(vcell: VCell) 
         bus.close()
 
 
-def test_the_controller_moves_the_virtual_drives(vcell: VCell, tmp_path: Path) -> None:
+def test_movej_movel_and_a_jog_reach_their_targets_on_the_virtual_drives(
+        vcell: VCell, tmp_path: Path) -> None:
     from er50hmi.app import CellChoice, plan_cell
     from er50hmi.motion import commands as c
     from er50hmi.motion.status import ReplyKind
@@ -222,6 +223,21 @@ def test_the_controller_moves_the_virtual_drives(vcell: VCell, tmp_path: Path) -
             drives = vc.status()["drives"]
         axes = ROBOT.axes_from_joints(target)
         assert max(abs(d["position_deg"] - m) for d, m in zip(drives, axes, strict=True)) < 0.01
+        # A MoveL 50 mm along x, and back in MANUAL a 1 deg joint jog step of J1.
+        pose = list(st.tcp_pose)
+        pose[0] += 50.0
+        r = cell.call(c.MoveL(pose=tuple(pose), speed_mm_s=100.0), 60.0)
+        assert r.kind is ReplyKind.DONE, r.reason
+        st = cell.status()
+        assert max(abs(a - b) for a, b in zip(st.tcp_pose[:3], pose[:3], strict=True)) < 0.01
+        assert cell.call(c.SetMode(c.OperatingMode.MANUAL), 10.0).kind is ReplyKind.DONE
+        j1 = st.joints_deg[0]
+        with cell.held():
+            r = cell.call(c.JogJointStep(axis=1, direction=1, step_deg=1.0), 30.0)
+        assert r.kind is ReplyKind.DONE, r.reason
+        with vcell.client() as vc:
+            drives = vc.status()["drives"]
+        assert abs(drives[0]["position_deg"] - (j1 + 1.0)) < 0.01   # J1 has no coupling
         r = cell.call(c.Power(on=False), 10.0)
         assert r.kind is ReplyKind.DONE, r.reason
     assert not [p for p in os.listdir(tmp_path) if p.endswith(".tmp")]

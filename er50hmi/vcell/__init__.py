@@ -16,4 +16,5 @@ runs it; :mod:`er50hmi.vcell.identity` holds the numbers a master needs.
 | `dio.py`      | the digital I/O terminal application |
 | `segment.py`  | the chain of slaves, addressing and working counters |
 | `server.py`   | the raw socket, fault injection, the control socket and its client |
+| `cli.py`      | `main(argv)`: the command line (`python -m er50hmi.vcell`, `er50hmi vcell`) |
 """

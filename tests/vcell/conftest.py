@@ -7,9 +7,11 @@ skip saying so; with CI=true a skip is a failure, because CI runs as root.
 
 from __future__ import annotations
 
+import ctypes
 import os
 import secrets
 import shutil
+import signal
 import subprocess
 import sys
 import tempfile
@@ -88,11 +90,18 @@ class RunningCell:
     client: VCellClient
 
 
+def _die_with_parent() -> None:
+    # If the test process is killed outright, the cell must not outlive it.
+    libc = ctypes.CDLL(None, use_errno=True)
+    libc.prctl(1, signal.SIGTERM)   # PR_SET_PDEATHSIG
+
+
 def start_cell(cell_if: str, master_if: str, *extra: str) -> RunningCell:
     control = os.path.join(tempfile.mkdtemp(prefix="er50v-"), "vcell.sock")
     proc = subprocess.Popen(
         [sys.executable, "-m", "er50hmi.vcell", "--ifname", cell_if, "--control", control,
-         *extra], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+         *extra], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        preexec_fn=_die_with_parent)
     assert proc.stdout is not None
     deadline = time.monotonic() + READY_TIMEOUT_S
     line = proc.stdout.readline()

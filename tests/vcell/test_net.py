@@ -218,6 +218,9 @@ def test_wrong_identity_at_start(vcell: RunningCell) -> None:
         assert (m.slaves[4].id, m.slaves[4].rev) == (0x0BADC0DE, 7)
         assert m.slaves[3].id == ids.DRIVE_PRODUCT_CODE
         assert struct.unpack("<I", m.slaves[4].sdo_read(0x1018, 2))[0] == 0x0BADC0DE
+        # The SII itself, word by word through the EEPROM registers.
+        assert struct.unpack("<I", m.slaves[4].eeprom_read(0x000A))[0] == 0x0BADC0DE
+        assert struct.unpack("<I", m.slaves[6].eeprom_read(0x0008))[0] == ids.VENDOR_ID
 
 
 def test_lost_frames_and_link_drop_with_watchdog(vcell: RunningCell) -> None:

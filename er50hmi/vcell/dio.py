@@ -87,6 +87,9 @@ class DioApp:
     def watchdog_expired(self, esc: Esc) -> None:
         self.outputs = 0
 
+    def power_cycle(self, esc: Esc) -> None:
+        self.outputs = 0   # the inputs are wired signals: they keep their levels
+
     def cycle(self, esc: Esc, dt_s: float) -> None:
         self.cycles += 1
         if esc.state == AL_OP:

@@ -95,15 +95,18 @@ class DriveApp:
 
     def __init__(self, params: SimDriveParams, position_deg: float = 0.0, *,
                  emergencies: bool = True) -> None:
-        self.drive = SimDrive(params, position_deg)
         self.emergencies = emergencies
+        self.esc: Esc | None = None
+        self._power_up(SimDrive(params, position_deg))
+
+    def _power_up(self, drive: SimDrive) -> None:
+        self.drive = drive
         self.controlword = 0
         self.target_position = self.drive.position_actual
         self.mode_of_operation = MODE_CSP
         self.sync_mode = [0, 0]        # 0x1C32:01 / 0x1C33:01
         self.cycle_time_ns = [0, 0]    # 0x1C32:02 / 0x1C33:02
         self.note = b"ER50 virtual drive"
-        self.esc: Esc | None = None
         self._fault_reported = False
         self.cycles = 0
         self.od = ObjectDictionary()
@@ -117,6 +120,12 @@ class DriveApp:
     def attach(self, esc: Esc) -> None:
         self.esc = esc
         self.od.state = lambda: esc.state
+
+    def power_cycle(self, esc: Esc) -> None:
+        # The absolute encoder keeps the axis position; everything else starts afresh
+        # (power state, fault latch, PDO configuration, the last outputs).
+        self._power_up(SimDrive(self.drive.params, self.drive.position_deg))
+        self.attach(esc)
 
     # ---- object dictionary -------------------------------------------------------------
     def _identity(self) -> ids.Identity:

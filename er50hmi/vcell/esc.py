@@ -132,6 +132,10 @@ class SlaveApp(Protocol):
     def watchdog_expired(self, esc: Esc) -> None:
         ...
 
+    def power_cycle(self, esc: Esc) -> None:
+        """The slave was switched off and on: back to the power-up state."""
+        ...
+
 
 class Esc:
     """The register space and rules of one slave; ``position`` is 0-based on the segment."""
@@ -143,15 +147,19 @@ class Esc:
         self.eeprom = build_image(sii)
         self.app = app
         self.has_dc = has_dc
-        self.mem = bytearray(MEM_SIZE)
         self.downstream = 0          # slaves after this one (set by the segment)
+        self.frames_seen = 0
+        # Each slave's local clock runs from its own power-up (an arbitrary offset).
+        self._local_offset_ns = 1_000_000 * (position + 1) + 4321 * position
+        self._power_up()
+
+    def _power_up(self) -> None:
+        self.mem = bytearray(MEM_SIZE)
         self.state = AL_INIT
         self.error = False
         self.status_code = 0
         self.frame_time_ns = time.monotonic_ns()
         self._clock0_ns = time.monotonic_ns()
-        # Each slave's local clock runs from its own power-up (an arbitrary offset).
-        self._local_offset_ns = 1_000_000 * (position + 1) + 4321 * position
         self._mbx_in_full = False
         self._mbx_queue: list[bytes] = []
         self._mbx_last = b""
@@ -160,9 +168,13 @@ class Esc:
         self._last_cycle_ns: int | None = None
         self._pd_touched = False
         self._fmmus: list[tuple[int, ...]] = []
-        self.frames_seen = 0
         self._reset_registers()
         self._cache_sms()
+
+    def power_cycle(self) -> None:
+        """Power off and on: registers, station address, AL state and application reset."""
+        self._power_up()
+        self.app.power_cycle(self)
 
     # ---- power-up register contents ----------------------------------------------------
     def _reset_registers(self) -> None:

@@ -23,6 +23,8 @@ Commands (``{"cmd": NAME, ...}`` -> ``{"ok": true, ...}`` or
 - ``leave_op`` position, code=0x001B (SAFE-OP with the error indicator)
 - ``cable_break`` position (the slaves from ``position`` on are cut off; frames come
   back through the ones before), ``cable_break`` position=null repairs it
+- ``power_cycle`` position (the slave loses its configuration: INIT, no station
+  address, a drive powers up again, its encoder keeps the position)
 - ``set_identity`` position, vendor_id / product_code / revision (any of them)
 - ``set_di`` bit, value; ``set_inputs`` value (all 16 DI); ``get_outputs``
 """
@@ -210,6 +212,9 @@ class VirtualCell:
             self._slave(position)
         self.segment.break_cable(position)
 
+    def _power_cycle(self, position: int) -> None:
+        self._slave(position).power_cycle()
+
     def _set_identity(self, position: int, vendor_id: int | None = None,
                       product_code: int | None = None, revision: int | None = None) -> None:
         s = self._slave(position)
@@ -232,7 +237,7 @@ class VirtualCell:
         "ping": _ping, "status": _status, "drive_fault": _drive_fault,
         "clear_drive_fault": _clear_drive_fault, "following_error": _following_error,
         "link": _link, "drop_frames": _drop_frames, "leave_op": _leave_op,
-        "cable_break": _cable_break,
+        "cable_break": _cable_break, "power_cycle": _power_cycle,
         "set_identity": _set_identity, "set_di": _set_di, "set_inputs": _set_inputs,
         "get_outputs": _get_outputs,
     }
@@ -435,6 +440,9 @@ class VCellClient:
 
     def cable_break(self, position: int | None) -> None:
         self.call("cable_break", position=position)
+
+    def power_cycle(self, position: int) -> None:
+        self.call("power_cycle", position=position)
 
     def set_identity(self, position: int, *, vendor_id: int | None = None,
                      product_code: int | None = None, revision: int | None = None) -> None:

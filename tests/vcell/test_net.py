@@ -314,3 +314,22 @@ def test_complete_access_pdo_configuration(veth: tuple[str, str]) -> None:
             assert wkc_seen(m)
     finally:
         assert stop_cell(rc) == 0
+
+
+def test_power_cycled_slave_is_recovered_and_reconfigured(vcell: RunningCell) -> None:
+    with opened(vcell.ifname) as m:
+        bring_up(m)
+        pos_before = tx(m.slaves[2])[1]
+        vcell.client.power_cycle(2)
+        assert wkc_seen(m, EXPECTED_WKC - 3)      # it no longer exchanges process data
+        s = m.slaves[2]
+        assert s.state_check(pysoem.OP_STATE, 20_000) == pysoem.NONE_STATE   # no address
+        assert s.recover() > 0                  # found at its position, same identity
+        assert s.reconfig() == pysoem.SAFEOP_STATE
+        s.state = pysoem.OP_STATE
+        s.write_state()
+        assert run_until(m, lambda: s.state_check(pysoem.OP_STATE, 20_000) == pysoem.OP_STATE)
+        assert wkc_seen(m)
+        sw, pos, *_ = tx(s)
+        assert state_of(sw) is DriveState.SWITCH_ON_DISABLED
+        assert abs(pos - pos_before) <= 1       # the absolute encoder kept the position

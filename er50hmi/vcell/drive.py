@@ -208,6 +208,11 @@ class DriveApp:
         return 0
 
     def state_changed(self, esc: Esc, previous: int, state: int) -> None:
+        if previous == AL_OP and state != AL_OP:
+            # Without valid outputs the drive switches its power stage off at once (the
+            # brake holds the axis) rather than keep following the last target.
+            self.drive.step(0, self.mode_of_operation, self.target_position, 0.001)
+            self._report_fault(esc)
         if state in (AL_SAFEOP, AL_OP):
             self._publish(esc)
 

@@ -333,3 +333,13 @@ def test_power_cycled_slave_is_recovered_and_reconfigured(vcell: RunningCell) ->
         sw, pos, *_ = tx(s)
         assert state_of(sw) is DriveState.SWITCH_ON_DISABLED
         assert abs(pos - pos_before) <= 1       # the absolute encoder kept the position
+
+
+def test_leaving_op_switches_an_enabled_drive_off(vcell: RunningCell) -> None:
+    with opened(vcell.ifname) as m:
+        bring_up(m)
+        d = m.slaves[0]
+        enable(m, d)
+        vcell.client.leave_op(0)
+        assert run_until(m, lambda: state_of(tx(d)[0]) is DriveState.SWITCH_ON_DISABLED)
+        assert vcell.client.status()["drives"][0]["state"] == "switch on disabled"

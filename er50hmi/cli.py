@@ -505,9 +505,9 @@ def _dispatch(argv: Sequence[str] | None) -> int:
     args_list = list(sys.argv[1:] if argv is None else argv)
     if args_list[:1] == ["vcell"]:
         # The virtual cell parses its own arguments (and prints its own --help).
-        from er50hmi.vcell.__main__ import main as vcell_main
+        from er50hmi.vcell.cli import main as vcell_main
 
-        return vcell_main(args_list[1:])
+        return vcell_main(args_list[1:], prog="er50hmi vcell")
     parser = _parser()
     args = parser.parse_args(argv)
     np.set_printoptions(suppress=True)

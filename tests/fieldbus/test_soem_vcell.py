@@ -49,10 +49,19 @@ class VCell:
         self.proc.wait(10)
 
 
+def _die_with_parent() -> None:
+    """In the child: SIGTERM when the test process dies (no virtual cell left behind)."""
+    import ctypes
+    import signal
+
+    ctypes.CDLL(None).prctl(1, signal.SIGTERM)   # PR_SET_PDEATHSIG
+
+
 def _start_vcell(peer: str, control: str) -> subprocess.Popen[str]:
     proc = subprocess.Popen([sys.executable, "-m", "er50hmi.vcell", "--ifname", peer,
                              "--drives", "6", "--control", control],
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            preexec_fn=_die_with_parent)
     assert proc.stdout is not None
     line = proc.stdout.readline()
     if not line.startswith("vcell ready"):
@@ -284,7 +293,8 @@ def test_er50hmi_vcell_serves_the_bus_and_stops_on_ctrl_c(tmp_path: Path) -> Non
         for name in (a, b):
             subprocess.run(["ip", "link", "set", name, "up"], check=True)
         proc = subprocess.Popen([sys.executable, "-m", "er50hmi", "vcell", "--ifname", b],
-                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                                preexec_fn=_die_with_parent)
         assert proc.stdout is not None
         assert proc.stdout.readline().startswith("vcell ready: 7 slaves (6 drives, 1 DIO)")
         bus = _bus(a)

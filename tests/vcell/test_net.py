@@ -343,3 +343,23 @@ def test_leaving_op_switches_an_enabled_drive_off(vcell: RunningCell) -> None:
         vcell.client.leave_op(0)
         assert run_until(m, lambda: state_of(tx(d)[0]) is DriveState.SWITCH_ON_DISABLED)
         assert vcell.client.status()["drives"][0]["state"] == "switch on disabled"
+
+
+def test_a_dragging_load_trips_the_following_error_monitor(vcell: RunningCell) -> None:
+    with opened(vcell.ifname) as m:
+        bring_up(m)
+        d = m.slaves[4]
+        enable(m, d)
+        vcell.client.following_error(4, drag_deg_s=60.0)
+        assert run_until(m, lambda: state_of(tx(d)[0]) is DriveState.FAULT)
+        sw, _pos, _mode, err, _fe = tx(d)
+        assert err == 0x8611 and sw & 0x2000     # following error, bit 13
+
+
+def test_shutdown_command_stops_the_cell(veth: tuple[str, str]) -> None:
+    master_if, cell_if = veth
+    rc = start_cell(cell_if, master_if, "--drives", "1")
+    rc.client.shutdown()
+    assert rc.proc.wait(timeout=10) == 0
+    assert stop_cell(rc) == 0
+    assert not os.path.exists(rc.control_path)

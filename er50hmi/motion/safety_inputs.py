@@ -41,7 +41,8 @@ class SafetyInputMap:
 
     - ``estop_chain``: on while the hardwired emergency-stop chain is closed.
     - ``enabling``: the three-position enabling device's two contacts, both on in
-      the middle (enabling) position; released or pushed through both are off.
+      the middle (enabling) position; released or pushed through both are off. A
+      device with one contact gives the same channel twice.
     - ``enabling_panic``: on while the enabling device is pushed through (panic),
       where the device has that contact; without it the panic position reads as
       released (both stop the robot).
@@ -80,7 +81,11 @@ class SafetyInputMap:
             out.append("safety inputs: enabling_panic needs the enabling device's contacts "
                        "(enabling) as well")
         seen: dict[int, str] = {}
-        for name, ch in self.channels():
+        channels_mapped = self.channels()
+        if self.enabling is not None and self.enabling[0] == self.enabling[1]:
+            # A one-contact enabling device: both contacts are that input.
+            channels_mapped = [(n, ch) for n, ch in channels_mapped if n != "enabling[1]"]
+        for name, ch in channels_mapped:
             if isinstance(ch, bool) or not isinstance(ch, int) or not 1 <= ch <= channels:
                 out.append(f"safety inputs: {name} = {ch!r} is not a digital input: the cell "
                            f"has DI1..DI{channels}")

@@ -224,6 +224,8 @@ def test_decoding() -> None:
     assert si.enabling(bit[EN_A] | bit[EN_B]) == "middle"
     assert si.enabling(bit[EN_A] | bit[EN_B] | bit[PANIC]) == "panic"
     assert si.mode_key(bit[KEY]) is AUTOMATIC and si.mode_key(0) is MANUAL
+    one = SafetyInputs(SafetyInputMap(enabling=(EN_A, EN_A)))  # a one-contact device
+    assert one.enabling(bit[EN_A]) == "middle" and one.enabling(0) == "released"
     none = SafetyInputs(SafetyInputMap())
     assert not none.any_mapped and none.chain(0) == none.enabling(0) == ""
     assert none.mode_key(0) is None

@@ -363,3 +363,33 @@ def test_shutdown_command_stops_the_cell(veth: tuple[str, str]) -> None:
     assert rc.proc.wait(timeout=10) == 0
     assert stop_cell(rc) == 0
     assert not os.path.exists(rc.control_path)
+
+
+def test_overlapping_process_data_image(vcell: RunningCell) -> None:
+    """config_overlap_map: inputs and outputs share logical addresses, one LRW serves both."""
+    with opened(vcell.ifname) as m:
+        assert m.config_init() == N_SLAVES
+        for s in m.slaves:
+            set_watchdog(s, TEST_WATCHDOG_MS)
+        # Each slave takes max(outputs, inputs) logical bytes; the image holds both copies.
+        assert m.config_overlap_map() == 2 * (6 * ids.TXPDO_BYTES + 2)
+        assert m.state_check(pysoem.SAFEOP_STATE, 2_000_000) == pysoem.SAFEOP_STATE
+
+        def overlap_cycle() -> int:
+            m.send_overlap_processdata()
+            return m.receive_processdata(20_000)
+
+        assert any(overlap_cycle() == EXPECTED_WKC for _ in range(20))
+        m.state = pysoem.OP_STATE
+        m.write_state()
+        for _ in range(200):
+            overlap_cycle()
+            if m.state_check(pysoem.OP_STATE, 20_000) == pysoem.OP_STATE:
+                break
+        d = m.slaves[5]
+        for cw in (0x06, 0x07, 0x0F):
+            pos = tx(d)[1]
+            set_rx(d, cw, pos)
+            for _ in range(4):
+                overlap_cycle()
+        assert state_of(tx(d)[0]) is DriveState.OPERATION_ENABLED

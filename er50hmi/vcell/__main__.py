@@ -4,4 +4,5 @@ import sys
 
 from er50hmi.vcell.cli import main
 
-sys.exit(main())
+if __name__ == "__main__":   # importing this module (pkgutil walks) must not run the cell
+    sys.exit(main())

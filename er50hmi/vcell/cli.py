@@ -16,6 +16,16 @@ import sys
 from collections.abc import Sequence
 
 
+def _mask(text: str) -> int:
+    try:
+        value = int(text, 0)
+    except ValueError:
+        value = -1
+    if not 0 <= value <= 0xFFFF:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a 16-bit mask such as 0xFF00")
+    return value
+
+
 def main(argv: Sequence[str] | None = None, prog: str = "python -m er50hmi.vcell") -> int:
     p = argparse.ArgumentParser(prog=prog,
                                 description="Virtual EtherCAT cell: N CiA 402 drives and a "
@@ -26,6 +36,8 @@ def main(argv: Sequence[str] | None = None, prog: str = "python -m er50hmi.vcell
     p.add_argument("--control", metavar="PATH", help="Unix socket for fault injection")
     p.add_argument("--no-emergencies", action="store_true",
                    help="drives do not send CoE emergency messages on faults")
+    p.add_argument("--loopback", metavar="MASK", type=_mask, default=0,
+                   help="wire DO n back to DI n for the bits of MASK (e.g. 0xFF00)")
     p.add_argument("--complete-access", action="store_true",
                    help="drives advertise SDO complete access (SOEM then reads the PDO "
                         "configuration that way)")
@@ -35,7 +47,7 @@ def main(argv: Sequence[str] | None = None, prog: str = "python -m er50hmi.vcell
     try:
         cell = VirtualCell(args.drives, dio=not args.no_dio,
                            emergencies=not args.no_emergencies,
-                           complete_access=args.complete_access)
+                           complete_access=args.complete_access, loopback=args.loopback)
         server = CellServer(cell, args.ifname, args.control)
     except (ValueError, OSError) as exc:
         print(f"vcell: {exc}", file=sys.stderr)

@@ -3,8 +3,9 @@
 Owns the I/O slave's application: its SII description (no mailbox, SM0 =
 outputs at 0x0F00, SM1 = inputs at 0x1000, the PDOs in the SII only, as
 simple terminals have), the inputs the control socket sets (E-stop chain,
-enabling device, any DI) and the outputs the master writes in OP (all off
-outside OP: the terminal's safe state).
+enabling device, any DI), the outputs the master writes in OP (all off
+outside OP: the terminal's safe state) and an optional loopback of outputs to
+inputs.
 """
 
 from __future__ import annotations
@@ -44,9 +45,12 @@ def dio_sii(identity: ids.Identity = ids.DIO_IDENTITY) -> SiiDescription:
 class DioApp:
     """16 inputs (``inputs``, bit n = DI n) and 16 outputs (``outputs``, bit n = DO n)."""
 
-    def __init__(self, inputs: int = ids.DEFAULT_DI) -> None:
+    def __init__(self, inputs: int = ids.DEFAULT_DI, loopback: int = 0) -> None:
         self.inputs = inputs & 0xFFFF
         self.outputs = 0
+        # Wiring DO n back to DI n for the bits in this mask (a program's SetDO can then
+        # satisfy its own WaitDI, as a test rig's jumpers would).
+        self.loopback = loopback & 0xFFFF
         self.esc: Esc | None = None
         self.cycles = 0
 
@@ -57,6 +61,16 @@ class DioApp:
         if isinstance(bit, bool) or not isinstance(bit, int) or not 0 <= bit < ids.DIO_N_INPUTS:
             raise ValueError(f"DI {bit!r} does not exist: the terminal has DI 0..15")
         self.set_inputs((self.inputs | (1 << bit)) if value else (self.inputs & ~(1 << bit)))
+
+    def set_loopback(self, mask: int) -> None:
+        if isinstance(mask, bool) or not isinstance(mask, int) or not 0 <= mask <= 0xFFFF:
+            raise ValueError(f"loopback mask {mask!r} must be within 0..0xFFFF")
+        self.loopback = mask
+        self._loop_back()
+
+    def _loop_back(self) -> None:
+        if self.loopback:
+            self.inputs = (self.inputs & ~self.loopback) | (self.outputs & self.loopback)
 
     def set_inputs(self, word: int) -> None:
         if isinstance(word, bool) or not isinstance(word, int) or not 0 <= word <= 0xFFFF:
@@ -81,14 +95,17 @@ class DioApp:
     def state_changed(self, esc: Esc, previous: int, state: int) -> None:
         if state != AL_OP:
             self.outputs = 0
+            self._loop_back()
         if state in (AL_SAFEOP, AL_OP):
             self._publish(esc)
 
     def watchdog_expired(self, esc: Esc) -> None:
         self.outputs = 0
+        self._loop_back()
 
     def power_cycle(self, esc: Esc) -> None:
         self.outputs = 0   # the inputs are wired signals: they keep their levels
+        self._loop_back()
 
     def cycle(self, esc: Esc, dt_s: float) -> None:
         self.cycles += 1
@@ -96,6 +113,7 @@ class DioApp:
             buf = esc.sm_buffer(SM_TYPE_OUTPUTS)
             if buf is not None:
                 self.outputs = struct.unpack_from("<H", esc.mem, buf[0])[0]
+        self._loop_back()
         self._publish(esc)
 
     def _publish(self, esc: Esc) -> None:

@@ -27,6 +27,7 @@ Commands (``{"cmd": NAME, ...}`` -> ``{"ok": true, ...}`` or
   address, a drive powers up again, its encoder keeps the position)
 - ``set_identity`` position, vendor_id / product_code / revision (any of them)
 - ``set_di`` bit, value; ``set_inputs`` value (all 16 DI); ``get_outputs``
+- ``loopback`` mask (DI n follows DO n for every bit n set in ``mask``; 0 = off)
 """
 
 from __future__ import annotations
@@ -59,7 +60,8 @@ class VirtualCell:
     """The slaves and the fault state, independent of any socket (unit tests use it)."""
 
     def __init__(self, n_drives: int = 6, *, dio: bool = True, robot: Any = None,
-                 emergencies: bool = True, complete_access: bool = False) -> None:
+                 emergencies: bool = True, complete_access: bool = False,
+                 loopback: int = 0) -> None:
         if isinstance(n_drives, bool) or not isinstance(n_drives, int) \
                 or not 0 <= n_drives <= MAX_N_DRIVES:
             raise ValueError(f"number of drives {n_drives!r} must be within 0..{MAX_N_DRIVES}")
@@ -81,6 +83,7 @@ class VirtualCell:
         self.dio: DioApp | None = None
         if dio:
             self.dio = DioApp()
+            self.dio.set_loopback(loopback)
             esc = Esc(n_drives, dio_sii(), self.dio, has_dc=False)
             self.dio.attach(esc)
             slaves.append(esc)
@@ -230,6 +233,9 @@ class VirtualCell:
     def _set_inputs(self, value: int) -> None:
         self._dio().set_inputs(value)
 
+    def _loopback(self, mask: int) -> None:
+        self._dio().set_loopback(mask)
+
     def _get_outputs(self) -> dict[str, Any]:
         return {"outputs": self._dio().outputs, "inputs": self._dio().inputs}
 
@@ -239,7 +245,7 @@ class VirtualCell:
         "link": _link, "drop_frames": _drop_frames, "leave_op": _leave_op,
         "cable_break": _cable_break, "power_cycle": _power_cycle,
         "set_identity": _set_identity, "set_di": _set_di, "set_inputs": _set_inputs,
-        "get_outputs": _get_outputs,
+        "get_outputs": _get_outputs, "loopback": _loopback,
     }
 
 
@@ -454,6 +460,9 @@ class VCellClient:
 
     def set_inputs(self, value: int) -> None:
         self.call("set_inputs", value=value)
+
+    def loopback(self, mask: int) -> None:
+        self.call("loopback", mask=mask)
 
     def get_outputs(self) -> int:
         return int(self.call("get_outputs")["outputs"])

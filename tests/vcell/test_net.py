@@ -177,6 +177,10 @@ def test_inputs_and_outputs_of_the_dio_slave(vcell: RunningCell) -> None:
         dio.output = struct.pack("<H", 0x0105)
         cycle(m, 3)
         assert vcell.client.get_outputs() == 0x0105
+        vcell.client.loopback(0xFF00)                             # DO 8..15 -> DI 8..15
+        dio.output = struct.pack("<H", 0x2300)
+        assert run_until(m, lambda: struct.unpack("<H", dio.input)[0]
+                         == (1 << ids.DI_ENABLE_MIDDLE) | 0x2300)
 
 
 def test_dc_system_time_and_sync0(vcell: RunningCell) -> None:

@@ -18,6 +18,7 @@ import tempfile
 import time
 from collections.abc import Iterator
 from dataclasses import dataclass
+from pathlib import Path
 
 import pytest
 
@@ -64,6 +65,20 @@ def _ip(*args: str) -> None:
     subprocess.run(["ip", *args], check=True, capture_output=True, timeout=10)
 
 
+def _wait_carrier(*names: str, timeout_s: float = 5.0) -> None:
+    """Until both ends report a carrier: frames sent before that are dropped."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        try:
+            if all(Path(f"/sys/class/net/{n}/carrier").read_text().strip() == "1"
+                   for n in names):
+                return
+        except OSError:
+            pass
+        time.sleep(0.01)
+    pytest.fail(f"the veth pair {names} shows no carrier after {timeout_s:g} s")
+
+
 @pytest.fixture
 def veth() -> Iterator[tuple[str, str]]:
     """A fresh veth pair (master end, cell end), both up; always deleted afterwards."""
@@ -77,6 +92,7 @@ def veth() -> Iterator[tuple[str, str]]:
             subprocess.run(["sysctl", "-q", "-w", f"net.ipv6.conf.{name}.disable_ipv6=1"],
                            capture_output=True, timeout=10)
             _ip("link", "set", name, "up")
+        _wait_carrier(master_end, cell_end)
         yield master_end, cell_end
     finally:
         subprocess.run(["ip", "link", "del", master_end], capture_output=True, timeout=10)
@@ -111,7 +127,9 @@ def start_cell(cell_if: str, master_if: str, *extra: str) -> RunningCell:
         pytest.fail(f"the virtual cell did not start: {line!r} {err!r}")
     while not os.path.exists(control) and time.monotonic() < deadline:
         time.sleep(0.01)
-    return RunningCell(master_if, control, proc, VCellClient(control))
+    client = VCellClient(control)
+    client.ping()   # the event loop runs: frames are answered from now on
+    return RunningCell(master_if, control, proc, client)
 
 
 def stop_cell(rc: RunningCell) -> int:

@@ -283,4 +283,4 @@ def _i32(v: int) -> int:
     return max(-0x80000000, min(0x7FFFFFFF, int(v)))
 
 
-__all__ = ["AL_OP", "DriveApp", "drive_sii"]
+__all__ = ["DriveApp", "drive_sii"]

@@ -290,3 +290,14 @@ def test_the_default_identities_and_wiring_are_the_virtual_cells() -> None:
     assert cfg.io.estop_chain == vid.DI_ESTOP_CHAIN + 1          # cell.toml counts from 1
     assert cfg.io.inputs[vid.DI_ENABLE_MIDDLE] == "enabling device"
     assert cfg.io.inputs[vid.DI_ENABLE_PANIC] == "enabling panic"
+
+
+def test_the_cli_offers_the_composition_roots_buses(tmp_path: Path) -> None:
+    from er50hmi import app, cli
+
+    parser = cli._parser()
+    bus = next(a for a in parser._actions if a.dest == "bus")
+    assert tuple(bus.choices) == app.BUSES == ("sim", "soem")
+    # The HMI on EtherCAT without an interface: said before any window opens.
+    r = _cli("--bus", "soem", "--cell-dir", str(tmp_path))
+    assert r.returncode == 1 and "no network interface for the EtherCAT bus" in r.stderr

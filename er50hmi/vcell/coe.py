@@ -75,6 +75,13 @@ COE_EMERGENCY, COE_SDO_REQUEST, COE_SDO_RESPONSE, COE_SDO_INFO = 1, 2, 3, 8
 # Access rights.
 RO, RW, RW_PREOP = "ro", "rw", "rw in PRE-OP"
 
+# SDO information service (CoE service 8): opcodes, object codes, access bits.
+INFO_ODLIST_REQ, INFO_ODLIST_RES, INFO_OD_REQ, INFO_OD_RES = 0x01, 0x02, 0x03, 0x04
+INFO_OE_REQ, INFO_OE_RES, INFO_ERROR = 0x05, 0x06, 0x07
+OBJECT_VAR, OBJECT_RECORD = 0x07, 0x09
+_ACCESS_BITS = {RO: 0x0007, RW: 0x003F, RW_PREOP: 0x000F}
+_PDO_BITS = {"rx": 0x0040, "tx": 0x0080, None: 0x0000}
+
 
 class SdoAbort(Exception):
     """An SDO transfer the server aborts with ``code`` (the protocol's word for it)."""
@@ -138,6 +145,7 @@ class ObjectDictionary:
 
     entries: dict[tuple[int, int], Entry] = field(default_factory=dict)
     state: Callable[[], int] = lambda: 2
+    names: dict[int, str] = field(default_factory=dict)   # object names (records, arrays)
 
     def add(self, index: int, subindex: int, entry: Entry) -> Entry:
         self.entries[(index, subindex)] = entry
@@ -156,6 +164,12 @@ class ObjectDictionary:
 
     def subindices(self, index: int) -> list[int]:
         return sorted(k[1] for k in self.entries if k[0] == index)
+
+    def indices(self) -> list[int]:
+        return sorted({k[0] for k in self.entries})
+
+    def object_name(self, index: int) -> str:
+        return self.names.get(index) or self.entry(index, 0).name
 
     def upload(self, index: int, subindex: int, complete: bool = False) -> bytes:
         if not complete:
@@ -359,6 +373,8 @@ class SdoServer:
             return [mailbox_error(MBX_ERR_SYNTAX)]
         body = request[MBX_HEADER_LEN:MBX_HEADER_LEN + length]
         service = struct.unpack_from("<H", body, 0)[0] >> 12
+        if service == COE_SDO_INFO:
+            return self._info(body)
         if service != COE_SDO_REQUEST:
             return [mailbox_error(MBX_ERR_SERVICE_NOT_SUPPORTED)]
         if len(body) < 3:
@@ -388,6 +404,58 @@ class SdoServer:
         except SdoAbort as exc:
             self._upload = self._download = None
             return _abort(index, sub, exc.code)
+
+    # ---- SDO information ------------------------------------------------------------------
+    @staticmethod
+    def _info_reply(opcode: int, data: bytes, fragments_left: int = 0) -> bytes:
+        payload = struct.pack("<HBBH", COE_SDO_INFO << 12, opcode, 0, fragments_left) + data
+        return _mbx(payload, MBX_TYPE_COE)
+
+    def _info(self, body: bytes) -> list[bytes]:
+        if len(body) < 6:
+            return [mailbox_error(MBX_ERR_SIZE_TOO_SHORT)]
+        opcode = body[2] & 0x7F
+        data = body[6:]
+        try:
+            if opcode == INFO_ODLIST_REQ:
+                return self._info_odlist(data)
+            if opcode == INFO_OD_REQ and len(data) >= 2:
+                return [self._info_od(struct.unpack_from("<H", data)[0])]
+            if opcode == INFO_OE_REQ and len(data) >= 4:
+                index, sub, _request = struct.unpack_from("<HBB", data)
+                return [self._info_oe(index, sub)]
+            raise SdoAbort(ABORT_COMMAND)
+        except SdoAbort as exc:
+            return [self._info_reply(INFO_ERROR, struct.pack("<I", exc.code))]
+
+    def _info_odlist(self, data: bytes) -> list[bytes]:
+        list_type = struct.unpack_from("<H", data)[0] if len(data) >= 2 else 1
+        if list_type != 0x0001:
+            return [self._info_reply(INFO_ODLIST_RES, struct.pack("<H", list_type))]
+        words = [list_type, *self.od.indices()]
+        per_frame = (self.mailbox_size - MBX_HEADER_LEN - 6) // 2
+        chunks = [words[i:i + per_frame] for i in range(0, len(words), per_frame)]
+        return [self._info_reply(INFO_ODLIST_RES, struct.pack(f"<{len(c)}H", *c),
+                                 len(chunks) - 1 - k) for k, c in enumerate(chunks)]
+
+    def _info_od(self, index: int) -> bytes:
+        subs = self.od.subindices(index)
+        if not subs:
+            raise SdoAbort(ABORT_NO_OBJECT)
+        record = subs != [0]
+        first = self.od.entry(index, subs[1] if record and len(subs) > 1 else subs[0])
+        name = self.od.object_name(index).encode("ascii", "replace")
+        name = name[:self.mailbox_size - MBX_HEADER_LEN - 12]
+        data = struct.pack("<HHBB", index, first.dtype, max(subs),
+                           OBJECT_RECORD if record else OBJECT_VAR) + name
+        return self._info_reply(INFO_OD_RES, data)
+
+    def _info_oe(self, index: int, sub: int) -> bytes:
+        e = self.od.entry(index, sub)
+        access = _ACCESS_BITS[e.access] | _PDO_BITS[e.pdo]
+        name = e.name.encode("ascii", "replace")[:self.mailbox_size - MBX_HEADER_LEN - 16]
+        data = struct.pack("<HBBHHH", index, sub, 0, e.dtype, e.size_bits, access) + name
+        return self._info_reply(INFO_OE_RES, data)
 
     # ---- upload ----------------------------------------------------------------------------
     def _upload_init(self, index: int, sub: int, complete: bool) -> bytes:

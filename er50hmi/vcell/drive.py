@@ -44,6 +44,7 @@ from er50hmi.vcell.sii import (
     COE_DETAIL_PDO_CONFIG,
     COE_DETAIL_SDO,
     COE_DETAIL_SDO_CA,
+    COE_DETAIL_SDO_INFO,
     FMMU_INPUTS,
     FMMU_MBX_STATE,
     FMMU_OUTPUTS,
@@ -76,7 +77,8 @@ def drive_sii(identity: ids.Identity = ids.DRIVE_IDENTITY, *,
         identity=identity, name=ids.DRIVE_NAME, order="ER50-VDRIVE",
         mailbox_out=(ids.MBX_OUT_ADDR, ids.MBX_SIZE), mailbox_in=(ids.MBX_IN_ADDR, ids.MBX_SIZE),
         mailbox_protocols=MBX_PROTO_COE,
-        coe_details=COE_DETAIL_SDO | COE_DETAIL_PDO_ASSIGN | COE_DETAIL_PDO_CONFIG
+        coe_details=COE_DETAIL_SDO | COE_DETAIL_SDO_INFO | COE_DETAIL_PDO_ASSIGN
+        | COE_DETAIL_PDO_CONFIG
         | (COE_DETAIL_SDO_CA if complete_access else 0),
         sync_managers=(
             SiiSyncManager(ids.MBX_OUT_ADDR, ids.MBX_SIZE, 0x26, 0x01, SM_TYPE_MBX_OUT),
@@ -135,6 +137,11 @@ class DriveApp:
     def _build_od(self) -> None:
         od = self.od
         d = self.drive
+        od.names.update({0x1018: "identity", 0x1C00: "sync manager types",
+                         0x1C12: "RxPDO assign", 0x1C13: "TxPDO assign",
+                         0x1C32: "SM output parameter", 0x1C33: "SM input parameter",
+                         0x1600: "RxPDO mapping", 0x1601: "RxPDO mapping 2",
+                         0x1A00: "TxPDO mapping", 0x1A01: "TxPDO mapping 2"})
         od.add(0x1000, 0, Entry("device type", U32, value=ids.DRIVE_DEVICE_TYPE))
         od.add(0x1001, 0, Entry("error register", U8,
                                 get=lambda: 0x01 if d.error_code and d.state in (

@@ -136,3 +136,23 @@ def test_complete_access_upload_and_download(drive) -> None:
 def test_non_coe_mailbox_gets_a_mailbox_error(drive) -> None:
     (reply,) = drive.sdo.handle(struct.pack("<HHBB", 2, 0, 0, 0x04) + b"\0\0")   # FoE
     assert reply[5] & 0x0F == 0 and struct.unpack_from("<HH", reply, 6) == (1, 2)
+
+
+def _info(opcode: int, data: bytes) -> bytes:
+    payload = struct.pack("<HBBH", 8 << 12, opcode, 0, 0) + data
+    return struct.pack("<HHBB", len(payload), 0, 0, 0x03) + payload
+
+
+def test_sdo_information_lists_and_describes_objects(drive) -> None:
+    (reply,) = drive.sdo.handle(_info(coe.INFO_ODLIST_REQ, struct.pack("<H", 1)))
+    length = struct.unpack_from("<H", reply)[0]
+    assert reply[8] == coe.INFO_ODLIST_RES and struct.unpack_from("<H", reply, 10)[0] == 0
+    words = struct.unpack_from(f"<{(length - 6) // 2}H", reply, 12)
+    assert words[0] == 1 and {0x1018, 0x6041, 0x607A} <= set(words[1:])
+    (reply,) = drive.sdo.handle(_info(coe.INFO_OE_REQ, struct.pack("<HBB", 0x1018, 1, 7)))
+    index, sub, _vi, dtype, bits, access = struct.unpack_from("<HBBHHH", reply, 12)
+    assert (index, sub, dtype, bits, access) == (0x1018, 1, coe.U32, 32, 0x0007)
+    assert reply[22:6 + struct.unpack_from("<H", reply)[0]] == b"vendor id"
+    (reply,) = drive.sdo.handle(_info(coe.INFO_OD_REQ, struct.pack("<H", 0x4444)))
+    assert reply[8] == coe.INFO_ERROR
+    assert struct.unpack_from("<I", reply, 12)[0] == coe.ABORT_NO_OBJECT

@@ -397,3 +397,18 @@ def test_overlapping_process_data_image(vcell: RunningCell) -> None:
             for _ in range(4):
                 overlap_cycle()
         assert state_of(tx(d)[0]) is DriveState.OPERATION_ENABLED
+
+
+def test_object_dictionary_browsed_with_sdo_information(vcell: RunningCell) -> None:
+    with opened(vcell.ifname) as m:
+        assert m.config_init() == N_SLAVES
+        od = {o.index: o for o in m.slaves[0].od}
+        assert {0x1000, 0x1018, 0x1C12, 0x1C13, 0x1600, 0x1A00, 0x6040, 0x6041, 0x6060,
+                0x6061, 0x603F, 0x6064, 0x607A, 0x60F4} <= set(od)
+        assert od[0x1018].name == b"identity"   # pysoem gives names as bytes
+        assert [e.name for e in od[0x1018].entries][1:3] == [b"vendor id", b"product code"]
+        sw = od[0x6041]                       # a variable: no entries, its own attributes
+        assert (sw.data_type, sw.bit_length) == (pysoem.ECT_UNSIGNED16, 16)
+        assert sw.obj_access & 0x80 and not sw.obj_access & 0x48   # TxPDO-mappable, read only
+        target = od[0x607A]
+        assert (target.data_type, target.obj_access & 0x48) == (pysoem.ECT_INTEGER32, 0x48)

@@ -73,3 +73,26 @@ def test_header_shows_the_safety_inputs_where_mapped(hmi):
     assert header.safety_inputs.level == "warn"
     header._on_status(dataclasses.replace(st, estop_chain="closed"))
     assert header.safety_inputs.level == "ok"
+
+
+def test_a_program_waits_for_an_input_switched_on_the_io_page(hmi):
+    """Run from the Program page in AUTOMATIC: SetDO shows on the I/O page, the program
+    waits at WaitDI until the operator switches the simulated input, then finishes."""
+    from er50hmi.program.executor import RunState
+    from tests.hmi.test_program_page import _click, _new, _page, _state, _until
+
+    hmi.power_on()
+    hmi.set_mode(c.OperatingMode.AUTOMATIC)
+    page, dialogs = _page(hmi)
+    _new(hmi, page, dialogs, "io", "SetDO 4, on;\nWaitDI 6, on, 30;\nSetDO 5, on;\n")
+    _click(hmi, page.panel.run)
+    _until(hmi, page, lambda: page.runner.last is not None and page.runner.last.line == 2
+           and hmi.status.output_on(4), 10, "waiting at WaitDI with DO4 on")
+    hmi.settle(0.3)
+    assert _state(page) is RunState.RUNNING and not hmi.status.output_on(5)
+    assert "WaitDI 6, on, 30" in page.panel.statement.text()
+    io = hmi.page("io")
+    hmi.qtbot.mouseClick(io.in_buttons[5], Qt.MouseButton.LeftButton)
+    _until(hmi, page, lambda: _state(page) is RunState.IDLE, 10, "the end")
+    assert hmi.status.output_on(5) and page.runner.last.message == "program finished"
+    assert io.out_lamps[3].level == "ok" and io.out_lamps[4].level == "ok"

@@ -65,7 +65,7 @@ from er50hmi.program.compiler import compile_program
 from er50hmi.program.diagnostics import Diagnostic, Severity, count_by_severity
 from er50hmi.program.executor import ExecutorStatus, RunState
 from er50hmi.program.files import ProgramFileError
-from er50hmi.program.model import CompileResult, Jump, MoveC, MoveJ, MoveL, Wait
+from er50hmi.program.model import CompileResult, Jump, MoveC, MoveJ, MoveL, SetDO, Wait, WaitDI
 from er50hmi.program.preview import motion_step_at_line, program_path, step_path
 
 LIVE_COMPILE_MS = 300
@@ -1140,7 +1140,7 @@ class ProgramPage(Page):
             prog = tab.result.program
             if prog is not None and line not in {s.line for s in prog.steps}:
                 return Verdict(False, f"line {line} holds no statement: put the cursor on "
-                                      "a MoveJ, MoveL, MoveC, Wait or Jump")
+                                      "a MoveJ, MoveL, MoveC, Wait, SetDO, WaitDI or Jump")
         return guards.OK
 
 
@@ -1176,4 +1176,9 @@ def _step_text(step: Any) -> str:
         return f"Wait {step.seconds:g}"
     if isinstance(step, Jump):
         return f"Jump {step.label}"
+    if isinstance(step, SetDO):
+        return f"SetDO {step.output}, {'on' if step.on else 'off'}"
+    if isinstance(step, WaitDI):
+        timeout = "" if step.timeout_s is None else f", {step.timeout_s:g}"
+        return f"WaitDI {step.input}, {'on' if step.on else 'off'}{timeout}"
     return type(step).__name__

@@ -262,6 +262,23 @@ def _parser() -> argparse.ArgumentParser:
     mst.add_argument("--yes", action="store_true",
                      help="the robot is at its zero marks: do not ask")
 
+    cel = sub.add_parser(
+        "cell", parents=common,
+        help="the real cell's configuration (cell.toml): show, init, scan",
+        description="The cell folder's cell.toml, which --bus soem uses (docs/fieldbus.md, "
+                    "Commissioning a real cell).")
+    csub = cel.add_subparsers(dest="cell_command", required=True, metavar="show|init|scan")
+    csub.add_parser("show", parents=common,
+                    help="check cell.toml and print the configuration the bus would use")
+    cinit = csub.add_parser("init", parents=common,
+                            help="write cell.toml with the documented defaults (not over "
+                                 "one)")
+    cinit.add_argument("--ifname", metavar="IF", default=None, help="the segment's interface")
+    cscan = csub.add_parser("scan", parents=common,
+                            help="list the slaves that answer on an interface, with their "
+                                 "identities (nothing is configured or moved)")
+    cscan.add_argument("--ifname", metavar="IF", default=None,
+                       help="the segment's interface (default: cell.toml's ifname)")
     # Listed for --help; its arguments are the virtual cell's own (see _dispatch).
     sub.add_parser("vcell", add_help=False,
                    help="the virtual EtherCAT cell (6 CiA 402 drives and a 16/16 I/O "
@@ -545,7 +562,77 @@ def _dispatch(argv: Sequence[str] | None) -> int:
         return _cmd_run(args)
     if command == "master":
         return _cmd_master(args)
+    if command == "cell":
+        return _cmd_cell(args)
     return _cmd_hmi(args)
+
+
+def _cmd_cell(args: argparse.Namespace) -> int:
+    """cell show | init | scan: the real cell's configuration for commissioning."""
+    from er50hmi.cellconfig import (
+        CELL_FILE,
+        CellConfigError,
+        default_config,
+        load_cell_config,
+        render_cell_config,
+        save_config,
+    )
+    from er50hmi.cellfolder import CellFolder
+    from er50hmi.kinematics import RobotFileError, load_robot
+
+    folder = CellFolder(args.cell_dir).path
+    name = f"er50hmi cell {args.cell_command}"
+    try:
+        robot = load_robot(args.robot)
+    except RobotFileError as exc:
+        print(f"{name}: {exc}", file=sys.stderr)
+        return 1
+    m = robot.model
+    try:
+        cfg = load_cell_config(folder, m.gear_ratio, m.encoder_counts_per_rev)
+    except CellConfigError as exc:
+        if args.cell_command != "scan":
+            print(f"{name}: {exc}", file=sys.stderr)
+            return 1
+        cfg = None
+    if args.cell_command == "show":
+        if cfg is None:
+            print(f"# no {folder / CELL_FILE}: the defaults (er50hmi cell init writes them)")
+            cfg = default_config(m.gear_ratio, m.encoder_counts_per_rev)
+        print(render_cell_config(cfg), end="")
+        return 0
+    if args.cell_command == "init":
+        if cfg is not None:
+            print(f"{name}: {folder / CELL_FILE} exists; nothing was written (edit it, or "
+                  "remove it first)", file=sys.stderr)
+            return 1
+        try:
+            saved = save_config(folder, default_config(
+                m.gear_ratio, m.encoder_counts_per_rev, ifname=args.ifname or ""))
+        except OSError as exc:
+            print(f"{name}: cannot write {folder / CELL_FILE}: {exc}", file=sys.stderr)
+            return 1
+        print(f"wrote {saved.path} (the documented defaults; the identities are "
+              "assumptions: check them with 'er50hmi cell scan')")
+        return 0
+    from er50hmi.fieldbus.soem import BusStartError, identity_problems, scan_segment
+
+    ifname = args.ifname or (cfg.ifname if cfg is not None else "")
+    try:
+        found = scan_segment(ifname)
+    except BusStartError as exc:
+        print(f"{name}: {exc}", file=sys.stderr)
+        return 1
+    for f in found:
+        print(f"slave {f.position}: {f.name or 'unnamed'}  vendor_id = 0x{f.vendor_id:08X}  "
+              f"product_code = 0x{f.product_code:08X}  revision = 0x{f.revision:08X}")
+    want = cfg or default_config(m.gear_ratio, m.encoder_counts_per_rev)
+    problems = identity_problems(found, want, ifname)
+    for p in problems:
+        print(f"differs from {'cell.toml' if cfg else 'the defaults'}: {p}")
+    if not problems:
+        print(f"matches {'cell.toml' if cfg else 'the defaults'}")
+    return 0
 
 
 def _cmd_master(args: argparse.Namespace) -> int:

@@ -301,3 +301,17 @@ def test_the_cli_offers_the_composition_roots_buses(tmp_path: Path) -> None:
     # The HMI on EtherCAT without an interface: said before any window opens.
     r = _cli("--bus", "soem", "--cell-dir", str(tmp_path))
     assert r.returncode == 1 and "no network interface for the EtherCAT bus" in r.stderr
+
+
+def test_cli_cell_init_writes_the_defaults_once_and_show_checks(tmp_path: Path) -> None:
+    r = _cli("cell", "init", "--ifname", "eth4", "--cell-dir", str(tmp_path))
+    assert r.returncode == 0 and "wrote" in r.stdout
+    cfg = load_cell_config(tmp_path, GEAR, CPR)
+    assert cfg is not None and cfg.ifname == "eth4"
+    r = _cli("cell", "init", "--cell-dir", str(tmp_path))
+    assert r.returncode == 1 and "exists; nothing was written" in r.stderr
+    r = _cli("cell", "show", "--cell-dir", str(tmp_path))
+    assert r.returncode == 0 and 'ifname = "eth4"' in r.stdout
+    (tmp_path / CELL_FILE).write_text("cycle_ms = 0\n")
+    r = _cli("cell", "show", "--cell-dir", str(tmp_path))
+    assert r.returncode == 1 and "cell.toml: cycle_ms = 0: expected 0.5..20 ms" in r.stderr

@@ -187,6 +187,31 @@ def _spec_ident(s: SlaveSpec) -> str:
     return f"vendor 0x{s.vendor_id:08X} product 0x{s.product_code:08X}"
 
 
+def scan_segment(ifname: str) -> list[FoundSlave]:
+    """The slaves that answer on ``ifname`` (position, name, identity), nothing configured
+    and nothing brought to OP: for commissioning. Raises :class:`BusStartError`."""
+    why = privilege_problem() or interface_problem(ifname)
+    if why:
+        raise BusStartError(why)
+    import pysoem
+
+    master = pysoem.Master()
+    try:
+        master.open(ifname)
+    except ConnectionError as exc:
+        raise BusStartError(f"cannot open {ifname!r} for EtherCAT: {exc}") from None
+    try:
+        n = master.config_init()
+        if n <= 0:
+            raise BusStartError(f"no EtherCAT slave answered on {ifname}: check the cable to "
+                                "the first slave and that the slaves are powered")
+        return [FoundSlave(i, str(s.name), int(s.man), int(s.id), int(s.rev))
+                for i, s in enumerate(master.slaves, 1)]
+    finally:
+        with contextlib.suppress(Exception):
+            master.close()
+
+
 def al_status_text(code: int) -> str:
     """An AL status code as text (pysoem's table, else the number)."""
     try:

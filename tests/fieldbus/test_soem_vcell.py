@@ -346,3 +346,19 @@ def test_the_virtual_cell_killed_stops_the_group_naming_the_segment(vcell: VCell
         assert st is not None and st.error_kind is ErrorKind.COMM_LOSS
         assert "stopped answering" in st.error
         assert f"the lost-frame window is {VCELL_WINDOW_MS} ms" in st.error
+
+
+def test_cell_scan_lists_the_identities_and_names_a_difference(vcell: VCell,
+                                                               tmp_path: Path) -> None:
+    with vcell.client() as vc:
+        vc.set_identity(5, revision=0x2)   # slave 6 (the vcell counts from 0)
+    r = subprocess.run([sys.executable, "-m", "er50hmi", "cell", "scan", "--ifname",
+                        vcell.ifname, "--cell-dir", str(tmp_path)],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    lines = r.stdout.splitlines()
+    assert lines[0].startswith("slave 1: ER50 virtual CSP drive  vendor_id = 0x00E50E50  "
+                               "product_code = 0x0000A802")
+    assert lines[6].startswith("slave 7: ER50 virtual DIO 16/16")
+    assert "differs from the defaults: slave 6 (A6): revision 0x00000002 found, " \
+           "0x00010000 configured" in r.stdout

@@ -5,7 +5,8 @@ programs), ``run`` (run a program on the simulated cell, or on the real one
 with ``--bus soem``), ``programs`` (the programs folder), ``points`` (teach
 points of a program file), ``frames`` (tool and user frames of the cell
 folder), ``master`` (record the drives' offsets at the mechanical zero
-marks into the cell folder's ``cell.toml``) and ``vcell`` (the virtual
+marks into the cell folder's ``cell.toml``), ``cell`` (show, init and scan for
+that file) and ``vcell`` (the virtual
 EtherCAT cell on a network interface, ``er50hmi.vcell``). Each command's
 module is imported only when that command runs, so a headless command never
 loads Qt.

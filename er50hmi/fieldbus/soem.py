@@ -337,6 +337,9 @@ class SoemBus:
             DIO_FORMAT.pack_into(self._io_buf, 0, outputs.digital_out & DIGITAL_MASK)
             self._io_slave.output = bytes(self._io_buf)
         with self._io_lock:
+            if self._master is not master:   # a re-initialisation took it meanwhile
+                self._watch.lost(inputs, dt_s, self._who)
+                return inputs
             wkc = self._send_receive(master, self._rlist)
         self.frames += 1
         now = time.monotonic()
@@ -743,9 +746,10 @@ class SoemBus:
         return first
 
     def _shutdown_master(self) -> None:
-        master = self._master
-        self._master = None
-        self._release_socket()
+        with self._io_lock:   # never while the cycle's frame is on its way
+            master = self._master
+            self._master = None
+            self._release_socket()
         if master is None:
             return
         with contextlib.suppress(Exception):

@@ -414,3 +414,25 @@ def test_exchange_refuses_misuse() -> None:
     with pytest.raises(ValueError, match="dt_s"):
         bus.exchange(BusOutputs(), 0.0)
     bus.close()
+
+
+def test_start_reinit_runs_beside_the_cycle_until_the_link_is_back() -> None:
+    import time
+
+    masters = [FakeMaster(), FakeMaster()]
+    made = iter(masters)
+    bus = SoemBus(_cfg(), CPD, master_factory=lambda: next(made))
+    bus.open()
+    masters[0].lose = 10_000
+    out = BusOutputs()
+    inputs = bus.exchange(out, 0.002)
+    while inputs.link_ok:
+        inputs = bus.exchange(out, 0.002)
+    assert bus.start_reinit()
+    assert not bus.start_reinit() or not bus.reinitialising   # one at a time
+    deadline = time.monotonic() + 5.0
+    while not inputs.link_ok and time.monotonic() < deadline:
+        inputs = bus.exchange(out, 0.002)    # never raises while the bus is rebuilt
+        time.sleep(0.001)
+    assert inputs.link_ok and not bus.reinitialising and masters[0].closed
+    bus.close()

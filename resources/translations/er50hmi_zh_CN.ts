@@ -25,6 +25,69 @@
         </message>
     </context>
     <context>
+        <name>BusBox</name>
+        <message>
+            <source>Drive bus</source>
+            <translation>驱动总线</translation>
+        </message>
+        <message>
+            <source>Simulated cell (sim)</source>
+            <translation>仿真工作站 (sim)</translation>
+        </message>
+        <message>
+            <source>EtherCAT through pysoem (soem)</source>
+            <translation>EtherCAT（pysoem，soem）</translation>
+        </message>
+        <message>
+            <source>Interface</source>
+            <translation>网口</translation>
+        </message>
+        <message>
+            <source>e.g. eth1</source>
+            <translation>例如 eth1</translation>
+        </message>
+        <message>
+            <source>Use from the next start</source>
+            <translation>下次启动时使用</translation>
+        </message>
+        <message>
+            <source>Now: {0}.</source>
+            <translation>当前：{0}。</translation>
+        </message>
+        <message>
+            <source>the simulated cell</source>
+            <translation>仿真工作站</translation>
+        </message>
+        <message>
+            <source>EtherCAT on {0}</source>
+            <translation>EtherCAT（网口 {0}）</translation>
+        </message>
+        <message>
+            <source>Chosen on the command line (--bus); start er50hmi without --bus to choose it here.</source>
+            <translation>已在命令行中指定（--bus）；不带 --bus 启动 er50hmi 即可在此选择。</translation>
+        </message>
+        <message>
+            <source>The drive bus the motion controller uses</source>
+            <translation>运动控制器使用的驱动总线</translation>
+        </message>
+        <message>
+            <source>Saved in the cell folder's {0}; applies at the next start. EtherCAT needs the privileges for raw sockets (root, or CAP_NET_RAW and CAP_NET_ADMIN: docs/fieldbus.md, Commissioning).</source>
+            <translation>保存在工作站文件夹的 {0} 中，下次启动时生效。EtherCAT 需要原始套接字权限（root，或 CAP_NET_RAW 和 CAP_NET_ADMIN：见 docs/fieldbus.md 调试一节）。</translation>
+        </message>
+        <message>
+            <source>{0}: fix the file first</source>
+            <translation>{0}：请先修正该文件</translation>
+        </message>
+        <message>
+            <source>cannot save: {0}</source>
+            <translation>无法保存：{0}</translation>
+        </message>
+        <message>
+            <source>Saved {0}: {1} from the next start.</source>
+            <translation>已保存 {0}：下次启动起使用 {1}。</translation>
+        </message>
+    </context>
+    <context>
         <name>CartesianJogPage</name>
         <message>
             <source>Jog (Cartesian)</source>
@@ -960,6 +1023,41 @@
         </message>
     </context>
     <context>
+        <name>MasteringBox</name>
+        <message>
+            <source>Mastering</source>
+            <translation>零点标定</translation>
+        </message>
+        <message>
+            <source>Bring every joint to its mechanical zero mark (jog slowly), then record: the drives' counts there become the offsets that make the joints zero. Allowed powered off or at standstill. The bus reads the offsets when it starts: reconnect after mastering.</source>
+            <translation>将每个关节移到其机械零点标记处（慢速点动），然后记录：驱动器在该处的计数值成为使关节为零的偏移量。仅在下电或静止时允许。总线在启动时读取偏移量：标定后请重新连接。</translation>
+        </message>
+        <message>
+            <source>Record offsets at the zero marks…</source>
+            <translation>在零点标记处记录偏移量…</translation>
+        </message>
+        <message>
+            <source>Offsets now (counts): {0}</source>
+            <translation>当前偏移量（计数）：{0}</translation>
+        </message>
+        <message>
+            <source>Is every joint at its mechanical zero mark? The joints read now:
+{0}
+Their offsets are replaced (the old file is kept as {1}.bak).</source>
+            <translation>每个关节都在其机械零点标记处吗？当前关节读数：
+{0}
+其偏移量将被替换（旧文件保存为 {1}.bak）。</translation>
+        </message>
+        <message>
+            <source>mastering is for an EtherCAT cell</source>
+            <translation>零点标定仅适用于 EtherCAT 工作站</translation>
+        </message>
+        <message>
+            <source>Reconnect (or restart er50hmi) for the bus to use them.</source>
+            <translation>请重新连接（或重启 er50hmi），总线才会使用新的偏移量。</translation>
+        </message>
+    </context>
+    <context>
         <name>PlotsPanel</name>
         <message>
             <source>Export plots as CSV</source>
@@ -1716,34 +1814,6 @@ STOP</source>
         <message>
             <source>Use the default programs folder</source>
             <translation>使用默认程序文件夹</translation>
-        </message>
-        <message>
-            <source>Drive bus</source>
-            <translation>驱动总线</translation>
-        </message>
-        <message>
-            <source>Simulated cell (sim)</source>
-            <translation>仿真工作站 (sim)</translation>
-        </message>
-        <message>
-            <source>EtherCAT — not available</source>
-            <translation>EtherCAT — 不可用</translation>
-        </message>
-        <message>
-            <source>EtherCAT is not available in this version: its drive backend (pysoem) is not part of er50hmi yet. The cell runs on the simulated drives.</source>
-            <translation>此版本不支持 EtherCAT：其驱动后端（pysoem）尚未包含在 er50hmi 中。工作站运行在仿真驱动器上。</translation>
-        </message>
-        <message>
-            <source>Set on the command line (--bus); start er50hmi without --bus to choose it here.</source>
-            <translation>已在命令行中设置（--bus）；不带 --bus 启动 er50hmi 才能在此选择。</translation>
-        </message>
-        <message>
-            <source>Chosen on the command line.</source>
-            <translation>已在命令行中选择。</translation>
-        </message>
-        <message>
-            <source>The drive bus the motion controller uses</source>
-            <translation>运动控制器使用的驱动总线</translation>
         </message>
         <message>
             <source>Cell</source>

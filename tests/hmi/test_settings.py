@@ -39,8 +39,10 @@ def test_language_keys_and_folder_persist_across_a_restart(qtbot, tmp_path):
         assert page.cell_values["cell_dir"].text() == str(h.cell_dir)
         assert page.cell_values["robot_file"].text().endswith("er50.toml")
         assert page.bus.currentData() == "sim" and page.bus.isEnabled()
-        assert "not available" in page.bus.itemText(1)
-        assert "pysoem" in page.bus_note.text()
+        assert "EtherCAT" in page.bus.itemText(1)
+        assert "cell.toml" in page.bus_note.text() and "Now: the simulated cell" in \
+            page.bus_note.text()
+        assert page.mastering_box is None        # mastering is for an EtherCAT cell
 
         # Chinese from the combo (keyboard, as an operator would): at once, everywhere.
         changed = []
@@ -130,3 +132,74 @@ def test_language_keys_and_folder_persist_across_a_restart(qtbot, tmp_path):
         from er50hmi.hmi import i18n
 
         i18n.install("en")
+
+
+def test_bus_choice_is_saved_to_cell_toml_for_the_next_start(hmi):
+    import tomllib
+
+    from er50hmi.app import cell_defaults
+
+    page = hmi.page("settings")
+    box = page.bus_box
+    box.bus.setCurrentIndex(box.bus.findData("soem"))
+    assert box.ifname.isEnabled()
+    box.ifname.setText("nonexistent9")
+    why = box.save_choice()
+    assert "no network interface 'nonexistent9'" in why and why in box.note.text()
+    assert not (hmi.cell_dir / "cell.toml").exists()          # nothing written
+    box.ifname.setText("lo")
+    hmi.qtbot.mouseClick(box.save, Qt.MouseButton.LeftButton)
+    assert "Saved" in box.note.text()
+    doc = tomllib.loads((hmi.cell_dir / "cell.toml").read_text())
+    assert doc["bus"] == "soem" and doc["ifname"] == "lo"
+    defaults = cell_defaults(str(hmi.cell_dir))
+    assert defaults.bus == "soem" and defaults.ifname == "lo"   # what the next start uses
+    # Back to the simulated cell: the previous file is kept as the backup.
+    box.bus.setCurrentIndex(box.bus.findData("sim"))
+    assert box.save_choice() == ""
+    assert cell_defaults(str(hmi.cell_dir)).bus == "sim"
+    assert tomllib.loads((hmi.cell_dir / "cell.toml.bak").read_text())["bus"] == "soem"
+    # A broken cell.toml is never overwritten: the error names the file.
+    (hmi.cell_dir / "cell.toml").write_text("bus = [\n")
+    why = box.save_choice()
+    assert "cell.toml" in why and (hmi.cell_dir / "cell.toml").read_text() == "bus = [\n"
+
+
+def test_mastering_records_the_offsets_at_the_zero_marks(hmi, qtbot):
+    """On an EtherCAT cell's plan (here beside the simulated cell, which gives the
+    joints): refused while moving, recorded at standstill, the old file kept."""
+    import dataclasses
+
+    from er50hmi.cellconfig import default_config, load_cell_config
+    from er50hmi.hmi.cellbus import MasteringBox
+    from er50hmi.motion import commands as c
+
+    m = hmi.ctx.robot.model
+    cfg = default_config(m.gear_ratio, m.encoder_counts_per_rev, ifname="lo")
+    ctx = dataclasses.replace(hmi.ctx, plan=dataclasses.replace(hmi.ctx.plan, bus_config=cfg))
+    box = MasteringBox(ctx)
+    qtbot.addWidget(box)
+    assert "J1 0" in box.offsets.text()
+    hmi.wait(box.record.isEnabled, 5, "mastering allowed powered off")
+    hmi.set_mode(c.OperatingMode.AUTOMATIC)
+    hmi.power_on()
+    hmi.controller.send(c.MoveJ(joints_deg=(10, 0, 0, 0, 20, 0), speed_percent=10))
+    hmi.wait_status(lambda s: s.moving, 5, "moving")
+    hmi.wait(lambda: not box.record.isEnabled(), 3, "mastering refused while moving")
+    assert "moving" in box.record.toolTip()
+    hmi.wait_status(lambda s: not s.moving, 30, "the move to end")
+    hmi.wait(box.record.isEnabled, 3, "mastering allowed at standstill")
+    asked: list[str] = []
+    box.confirm = lambda text: asked.append(text) or True
+    hmi.qtbot.mouseClick(box.record, Qt.MouseButton.LeftButton)
+    assert asked and "zero mark" in asked[0]
+    assert "J1: offset none ->" in box.result.text() and "Reconnect" in box.result.text()
+    saved = load_cell_config(hmi.cell_dir, m.gear_ratio, m.encoder_counts_per_rev)
+    expected = round(10.0 * cfg.axes[0].counts_per_deg) * cfg.axes[0].direction
+    # Where J1 stands (the actual joint, to 0.001 deg), in counts.
+    assert saved is not None
+    assert abs(saved.offsets[0] - expected) <= 0.001 * cfg.axes[0].counts_per_deg
+    assert saved.offsets[1] == 0
+    # Recorded again: the first file becomes the backup.
+    box.record_now()
+    assert (hmi.cell_dir / "cell.toml.bak").exists()

@@ -20,7 +20,7 @@ import tempfile
 from pathlib import Path
 
 from PySide6.QtCore import QAbstractItemModel, QModelIndex, QPersistentModelIndex, Qt, Signal
-from PySide6.QtGui import QKeyEvent, QKeySequence, QStandardItemModel
+from PySide6.QtGui import QKeyEvent, QKeySequence
 from PySide6.QtWidgets import (
     QAbstractItemView,
     QComboBox,
@@ -42,6 +42,7 @@ from PySide6.QtWidgets import (
 )
 
 from er50hmi.hmi import i18n
+from er50hmi.hmi.cellbus import BusBox, MasteringBox
 from er50hmi.hmi.context import AppContext
 from er50hmi.hmi.pages.base import Page
 
@@ -205,24 +206,12 @@ class SettingsPage(Page):
         self.programs_note.setObjectName("programsNote")
         pl.addWidget(self.programs_note)
 
-        # ---- bus
-        self.bus_box = QGroupBox()
-        bl = QVBoxLayout(self.bus_box)
-        self.bus = QComboBox()
-        self.bus.setObjectName("busSelector")
-        self.bus.addItem("", "sim")
-        self.bus.addItem("", "ethercat")
-        model = self.bus.model()
-        assert isinstance(model, QStandardItemModel)
-        ethercat = model.item(1)
-        assert ethercat is not None
-        ethercat.setEnabled(False)
-        self.bus.setCurrentIndex(max(0, self.bus.findData(self.ctx.controller.bus)))
-        self.bus.setEnabled(not self.ctx.bus_from_command_line)
-        self.bus_note = QLabel()
-        self.bus_note.setWordWrap(True)
-        bl.addWidget(self.bus)
-        bl.addWidget(self.bus_note)
+        # ---- bus (and, on an EtherCAT cell, mastering)
+        self.bus_box = BusBox(ctx)
+        self.bus = self.bus_box.bus
+        self.bus_note = self.bus_box.note
+        self.mastering_box: MasteringBox | None = (
+            MasteringBox(ctx) if getattr(ctx.plan, "bus_config", None) is not None else None)
 
         # ---- what the cell runs on
         self.cell_box = QGroupBox()
@@ -241,8 +230,10 @@ class SettingsPage(Page):
             self.cell_values[name] = val
             self.cell_form.addRow(label, val)
 
-        for box in (self.language_box, self.programs_box, self.bus_box, self.cell_box):
-            left.addWidget(box)
+        for box in (self.language_box, self.programs_box, self.bus_box, self.mastering_box,
+                    self.cell_box):
+            if box is not None:
+                left.addWidget(box)
         left.addStretch(1)
 
         # ---- jog keys
@@ -313,20 +304,9 @@ class SettingsPage(Page):
         self.programs_choose.setText(self.tr("Choose…"))
         self.programs_default.setText(self.tr("Default"))
         self.programs_default.setToolTip(self.tr("Use the default programs folder"))
-        self.bus_box.setTitle(self.tr("Drive bus"))
-        self.bus.setItemText(0, self.tr("Simulated cell (sim)"))
-        self.bus.setItemText(1, self.tr("EtherCAT — not available"))
-        why_ethercat = self.tr("EtherCAT is not available in this version: its drive backend "
-                               "(pysoem) is not part of er50hmi yet. The cell runs on the "
-                               "simulated drives.")
-        self.bus.setItemData(1, why_ethercat, Qt.ItemDataRole.ToolTipRole)
-        if self.ctx.bus_from_command_line:
-            self.bus.setToolTip(self.tr("Set on the command line (--bus); start er50hmi "
-                                        "without --bus to choose it here."))
-            self.bus_note.setText(self.tr("Chosen on the command line.") + " " + why_ethercat)
-        else:
-            self.bus.setToolTip(self.tr("The drive bus the motion controller uses"))
-            self.bus_note.setText(why_ethercat)
+        self.bus_box.retranslate()
+        if self.mastering_box is not None:
+            self.mastering_box.retranslate()
         self.cell_box.setTitle(self.tr("Cell"))
         names = {"robot_file": self.tr("Robot file"), "model": self.tr("Robot model"),
                  "period": self.tr("Cycle period"), "cell_dir": self.tr("Cell folder"),

@@ -33,7 +33,7 @@ def test_core_packages_import_without_qt() -> None:
         "            raise ImportError('Qt is blocked in this test: ' + name)\n"
         "sys.meta_path.insert(0, Block())\n"
         "import er50hmi\n"
-        "for pkg in ('kinematics', 'fieldbus', 'motion', 'program', 'report'):\n"
+        "for pkg in ('kinematics', 'fieldbus', 'motion', 'program', 'report', 'vcell'):\n"
         "    mod = importlib.import_module('er50hmi.' + pkg)\n"
         "    for info in pkgutil.walk_packages(mod.__path__, mod.__name__ + '.'):\n"
         "        importlib.import_module(info.name)\n"

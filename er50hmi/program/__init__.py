@@ -7,7 +7,8 @@ Headless (no Qt). The public API the CLI, the executor and the HMI use:
   ``program``, ``points``); :class:`Diagnostic` with ``render()``; programs
   over :data:`MAX_PROGRAM_BYTES` are refused unparsed.
 - The steps of a :class:`Program`: :class:`MoveJ`, :class:`MoveL`,
-  :class:`MoveC`, :class:`Wait`, :class:`Jump`; :func:`execution_order`
+  :class:`MoveC`, :class:`Wait`, :class:`Jump`, :class:`SetDO`,
+  :class:`WaitDI`; :func:`execution_order`
   gives the Jump semantics.
 - :class:`ProgramStore` and :class:`ProgramFileError` (``files``).
 - Teach points on program text (``teach``): :func:`add_point`,
@@ -33,8 +34,10 @@ from er50hmi.program.model import (
     MoveL,
     PointDecl,
     Program,
+    SetDO,
     Step,
     Wait,
+    WaitDI,
     execution_order,
 )
 from er50hmi.program.teach import (
@@ -55,7 +58,8 @@ __all__ = [
     "DEFAULT_LINEAR_SPEED_MM_S", "KEYWORDS", "MAX_PROGRAM_BYTES", "CompileResult", "Diagnostic",
     "Fingerprint",
     "Jump", "MoveC", "MoveJ", "MoveL", "OpenedProgram", "PointDecl", "Program",
-    "ProgramFileError", "ProgramStore", "Severity", "Step", "TeachError", "TeachPoint", "Wait",
+    "ProgramFileError", "ProgramStore", "SetDO", "Severity", "Step", "TeachError", "TeachPoint",
+    "Wait", "WaitDI",
     "add_point", "check_files", "compile_program", "delete_point", "execution_order",
     "format_point", "get_point", "insert_point", "list_points", "next_free_name",
     "rename_point", "update_point",

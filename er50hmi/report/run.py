@@ -1,4 +1,4 @@
-"""``er50hmi run``: run a program headless on the simulated cell, record, report.
+"""``er50hmi run``: run a program headless on the simulated cell (or EtherCAT), record, report.
 
 Owns the headless run: check that every output file can be written (before
 anything moves), compile, start a cell (AUTOMATIC; in real time, or on
@@ -92,10 +92,16 @@ def run_program(path: str, plan: CellPlan, *, fast: bool = False, record: str | 
         tmp = tempfile.TemporaryDirectory(prefix="er50hmi-run-")
         csv_path = str(Path(tmp.name) / "trace.csv")
 
-    say(f"running {path} on the simulated cell ({'simulated time' if fast else 'real time'}, "
+    cfg = getattr(plan, "bus_config", None)
+    where = (f"EtherCAT on {cfg.ifname}" if plan.choice.bus == "soem" and cfg is not None
+             else "the simulated cell")
+    say(f"running {path} on {where} ({'simulated time' if fast else 'real time'}, "
         f"{plural(len(program.steps), 'statement')})")
     code, message, robot_s = 0, "", 0.0
-    with plan.cell(transport="thread", sim_time=fast, mode=mc.OperatingMode.AUTOMATIC) as cell:
+    # In real time the motion process runs the robot, as under the HMI (real-time
+    # scheduling, this thread's heartbeat); on simulated time a thread in this process.
+    transport = "thread" if fast else "process"
+    with plan.cell(transport=transport, sim_time=fast, mode=mc.OperatingMode.AUTOMATIC) as cell:
         r = cell.call(mc.Power(on=True), 10.0)
         if r.kind is not ReplyKind.DONE:
             fail(f"er50hmi run: power on failed: {r.reason}")
@@ -134,7 +140,7 @@ def run_program(path: str, plan: CellPlan, *, fast: bool = False, record: str | 
             return RunResult(1, time.perf_counter() - t_wall, 0.0, None, started.reason)
         try:
             while ex.state in (RunState.RUNNING, RunState.STEPPING):
-                ex.wait(0.05)
+                cell.keep_alive(0.05)      # the heartbeat: this thread watches the robot
                 print_progress()
             print_progress()
         except KeyboardInterrupt:

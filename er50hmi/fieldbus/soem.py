@@ -380,10 +380,10 @@ class SoemBus:
     def close(self) -> None:
         """Stop the diagnostics, leave OP (INIT) and close the interface."""
         self._open = False
-        self._stop_diagnostics()
-        if self._reinit is not None:
+        if self._reinit is not None:   # first: it starts the diagnostics when it is done
             self._reinit.join(30)
             self._reinit = None
+        self._stop_diagnostics()
         self._shutdown_master()
 
     # ---- reset after a lost bus ---------------------------------------------------------------

@@ -431,7 +431,7 @@ def test_start_reinit_runs_beside_the_cycle_until_the_link_is_back() -> None:
     assert bus.start_reinit()
     assert not bus.start_reinit() or not bus.reinitialising   # one at a time
     deadline = time.monotonic() + 5.0
-    while not inputs.link_ok and time.monotonic() < deadline:
+    while (not inputs.link_ok or bus.reinitialising) and time.monotonic() < deadline:
         inputs = bus.exchange(out, 0.002)    # never raises while the bus is rebuilt
         time.sleep(0.001)
     assert inputs.link_ok and not bus.reinitialising and masters[0].closed

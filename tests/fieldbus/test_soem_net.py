@@ -79,3 +79,15 @@ def test_run_over_soem_on_a_bare_segment_says_nothing_answered(veth: tuple[str, 
     assert r.returncode == 1
     assert f"no EtherCAT slave answered on {veth[0]}" in r.stderr
     assert "nothing was moved" in r.stderr
+
+
+def test_without_privileges_the_network_tests_skip_except_in_ci(monkeypatch) -> None:
+    import tests.fieldbus.test_soem_net as me
+
+    monkeypatch.setattr(me, "privilege_problem", lambda: "CAP_NET_RAW missing")
+    monkeypatch.delenv("CI", raising=False)
+    with pytest.raises(pytest.skip.Exception, match="need root or CAP_NET_RAW"):
+        need_raw_network()
+    monkeypatch.setenv("CI", "true")
+    with pytest.raises(pytest.fail.Exception, match="CI must run the EtherCAT network tests"):
+        need_raw_network()

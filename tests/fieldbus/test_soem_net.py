@@ -82,9 +82,9 @@ def test_run_over_soem_on_a_bare_segment_says_nothing_answered(veth: tuple[str, 
 
 
 def test_without_privileges_the_network_tests_skip_except_in_ci(monkeypatch) -> None:
-    import tests.fieldbus.test_soem_net as me
-
-    monkeypatch.setattr(me, "privilege_problem", lambda: "CAP_NET_RAW missing")
+    # The module's own globals (pytest may import this file under another name too).
+    monkeypatch.setitem(need_raw_network.__globals__, "privilege_problem",
+                        lambda: "CAP_NET_RAW missing")
     monkeypatch.delenv("CI", raising=False)
     with pytest.raises(pytest.skip.Exception, match="need root or CAP_NET_RAW"):
         need_raw_network()

@@ -1,7 +1,8 @@
 """The motion side of a cell: the worker, its bus and the motion process's entry point.
 
 Owns what runs where the robot is driven: building the bus from the cell's
-picklable configuration (``CellConfig.bus``; the simulated ER50 cell today), the
+picklable configuration (``CellConfig.bus``: the simulated ER50 cell, or EtherCAT through
+pysoem from ``ifname`` and the parsed ``cell.toml`` in ``bus_config``), the
 worker with its sample ring and stop word, and ``motion_process_main``, the
 entry point of the spawned motion process. The client (``motion.cell``) never
 imports this module by name: it loads it when it starts a cell (importlib), so

@@ -25,8 +25,8 @@ def test_a_plan_carries_the_cell_folders_frames_into_the_cell(tmp_path: Path) ->
 
 
 def test_bad_choices_are_named(tmp_path: Path) -> None:
-    with pytest.raises(ValueError, match="unknown bus 'soem'"):
-        plan_cell(CellChoice(bus="soem"))
+    with pytest.raises(ValueError, match="unknown bus 'profibus': choose one of sim, soem"):
+        plan_cell(CellChoice(bus="profibus"))
     bad = tmp_path / "robot.toml"
     bad.write_text("nonsense = [", encoding="utf-8")
     with pytest.raises(RobotFileError, match=r"robot\.toml"):

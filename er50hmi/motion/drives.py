@@ -31,6 +31,10 @@ Joints = tuple[float, ...]
 # The drives must reach the wished state within this time, or the command fails.
 POWER_TIMEOUT_S = 2.0
 RESET_TIMEOUT_S = 2.0
+# A reset after a lost bus brings the bus up again first (EtherCAT: scan, mapping, OP).
+BUS_REINIT_TIMEOUT_S = 10.0
+# ... and then answers this long before the reset is judged.
+REINIT_SETTLE_S = 0.1
 # Below this many counts of the coarsest encoder, the actual position is the
 # setpoint as far as the drives can tell: the one definition of "settled".
 SETTLE_COUNTS = 3.0
@@ -48,12 +52,15 @@ class PowerOp:
     deadline_s: float
 
 
-@dataclass(frozen=True)
+@dataclass
 class ResetOp:
-    """An MC_Reset in progress (drive fault reset)."""
+    """An MC_Reset in progress (drive fault reset; after a lost bus, its re-initialisation
+    first)."""
 
     id: int
     deadline_s: float
+    bus_reinit: bool = False
+    link_back_s: float | None = None   # when a re-initialised bus answered again
 
 
 class OpOutcome(Enum):
@@ -224,13 +231,38 @@ class DriveSet:
     def reset_outcome(self, op: ResetOp, t_s: float) -> tuple[OpOutcome, str]:
         """Have the faulted drives been reset and the link come back?"""
         faulted = [i for i, s in enumerate(self.states) if s in _FAULTED]
-        if not faulted and self.inp.link_ok:
+        settled = True
+        if op.bus_reinit:
+            # The drives of a re-initialised bus report their faults (a process-data
+            # watchdog that fired while the link was down) a few cycles after it answers:
+            # judged only then, and those faults are reset with the same Reset.
+            if not self.inp.link_ok:
+                op.link_back_s = None
+            elif op.link_back_s is None:
+                op.link_back_s = t_s
+            settled = op.link_back_s is not None and t_s - op.link_back_s >= REINIT_SETTLE_S
+        if not faulted and self.inp.link_ok and settled:
             return OpOutcome.DONE, ""
         if t_s <= op.deadline_s:
             return OpOutcome.PENDING, ""
         why = ("communication still lost" if not self.inp.link_ok else
                "; ".join(axis_error_text(i, self.inp.error_code[i]) for i in faulted))
         return OpOutcome.FAILED, f"reset failed: {why}"
+
+    def start_bus_reinit(self) -> bool:
+        """A reset with the link lost: a bus that can re-initialise itself starts doing
+        so (in its own thread, the drives left disabled, the target at the actual
+        position: it never moves the robot). True when it started."""
+        fn = getattr(self.bus, "start_reinit", None)
+        if self.inp.link_ok or not callable(fn):
+            return False
+        return bool(fn())
+
+    def take_bus_messages(self) -> list[str]:
+        """The bus's own diagnostics since the last call (AL status codes, CoE emergencies,
+        drive error codes as text); [] for a bus that has none."""
+        fn = getattr(self.bus, "take_messages", None)
+        return list(fn()) if callable(fn) else []
 
     # ---- digital I/O -------------------------------------------------------------------------
     def set_output(self, channel: int, on: bool) -> None:

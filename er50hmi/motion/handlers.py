@@ -15,7 +15,13 @@ from dataclasses import dataclass
 from er50hmi.fieldbus.cia402 import Wish
 from er50hmi.motion import commands as c
 from er50hmi.motion import guards, jogs
-from er50hmi.motion.drives import POWER_TIMEOUT_S, RESET_TIMEOUT_S, PowerOp, ResetOp
+from er50hmi.motion.drives import (
+    BUS_REINIT_TIMEOUT_S,
+    POWER_TIMEOUT_S,
+    RESET_TIMEOUT_S,
+    PowerOp,
+    ResetOp,
+)
 from er50hmi.motion.motions import EStopRamp, Motion
 from er50hmi.motion.plcopen import MotionEvent
 from er50hmi.motion.status import (
@@ -82,7 +88,14 @@ class CommandHandlers:
         if not v:
             return self._reject(cmd, v)
         self._reply(cmd, ReplyKind.ACCEPTED)
-        self.reset_op = ResetOp(cmd.id, self.t + RESET_TIMEOUT_S)
+        reinit = self.drives.start_bus_reinit()
+        if reinit:
+            # The drives come back disabled, and stay so: power on is the operator's.
+            self.drives.wish = Wish.DISABLED
+            self._event(Severity.INFO, EventCode.BUS,
+                        "reset: re-initialising the bus (the drives stay disabled)")
+        self.reset_op = ResetOp(cmd.id, self.t + (BUS_REINIT_TIMEOUT_S if reinit
+                                                  else RESET_TIMEOUT_S), bus_reinit=reinit)
         self.drives.fault_reset = True
 
     def _on_SetMode(self, cmd: c.SetMode) -> None:

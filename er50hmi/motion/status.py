@@ -90,6 +90,7 @@ class EventCode(StrEnum):
     RECORDING = "recording"                # the recording stopped by itself (disk full, ...)
     SAFETY_INPUT = "safety_input"          # an E-stop chain, enabling device or mode key change
     OUTPUT = "output"                      # a digital output forced by the operator
+    BUS = "bus"                            # the bus's own diagnostics (AL codes, emergencies)
     WORKER_CRASH = "worker_crash"          # the last resort: the cycle itself ended
 
 

@@ -112,6 +112,8 @@ SAMPLE_BATCH = 32
 SAMPLE_BATCH_SIM = 512
 # The same internal error is reported again at most this often (s of worker time).
 INTERNAL_REPEAT_S = 1.0
+# The bus's own diagnostics (EtherCAT AL codes, emergencies) are polled this often.
+BUS_MESSAGES_PERIOD_S = 0.1
 _BRAKING_DISABLES = (ErrorKind.EMERGENCY_STOP, ErrorKind.INTERNAL)
 # The enabling device lets MANUAL motion go on: not mapped, or in its middle position.
 _ENABLED = ("", ENABLING_MIDDLE)
@@ -201,6 +203,8 @@ class MotionWorker(CommandHandlers, threading.Thread):
         # operations in progress
         self.power_op: PowerOp | None = None
         self.reset_op: ResetOp | None = None
+        # The bus's own diagnostics are collected about ten times a second.
+        self._bus_messages_every = max(1, round(BUS_MESSAGES_PERIOD_S / self.dt))
         self.shutdown_op: ShutdownOp | None = None
         self.stop_waiters: list[Waiter] = []
         self.pause_waiters: list[Waiter] = []
@@ -447,6 +451,8 @@ class MotionWorker(CommandHandlers, threading.Thread):
         self._guarded("the recorder and the sample ring", self._record, ticker)
         if self.cycles % self.cfg.publish_every == 0 or self._outgoing:
             self._guarded("the status publish", self._publish)
+        if self.cycles % self._bus_messages_every == 0:
+            self._guarded("the bus diagnostics", self._bus_messages)
         self._guarded("the event channel", self._flush_outgoing)
         # Slack work: planning and CSV formatting, only with time to spare.
         budget_end = None
@@ -454,6 +460,11 @@ class MotionWorker(CommandHandlers, threading.Thread):
             budget_end = ticker.deadline_ns + int(ticker.period_ns * SLACK_SHARE)
         self._guarded("the planner", self._plan, budget_end)
         self._guarded("the recorder", self._write_recording, ticker, budget_end)
+
+    def _bus_messages(self) -> None:
+        """The bus's diagnostics (AL status codes, CoE emergencies) into the event list."""
+        for text in self.drives.take_bus_messages():
+            self._event(Severity.WARNING, EventCode.BUS, text)
 
     def _record(self, ticker: Ticker | None) -> None:
         """This cycle into the recorder (CSV stream, ring) and into the sample ring's

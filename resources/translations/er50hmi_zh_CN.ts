@@ -2666,6 +2666,10 @@ STOP</source>
             <translation>客户端心跳已恢复</translation>
         </message>
         <message>
+            <source>reset: re-initialising the bus (the drives stay disabled)</source>
+            <translation>复位：正在重新初始化总线（驱动器保持未使能）</translation>
+        </message>
+        <message>
             <source>the motion worker thread ended</source>
             <translation>运动工作线程已结束</translation>
         </message>

@@ -49,7 +49,9 @@ says why (also on stderr) and the run counts as a missed target.
 
 Targets: ``sim_exchange_us_median`` <= 60 µs; ``soem_roundtrip_us_p99`` within
 the bus's receive timeout at 2 ms (1200 µs: a slower answer is a lost frame);
-no motion error (ErrorStop, a refused move) in any window. A missed target is
+no motion error (ErrorStop, a refused move) in any window; the soem cycle run by
+the motion process (``soem_cycle_via`` = ``"cell"``; the ticker figures are
+given, but the fallback itself is a finding). A missed target is
 listed in ``targets_missed``, named on stderr and makes the exit code 1
 (``--no-fail``: always 0).
 
@@ -522,6 +524,9 @@ def missed(out: dict[str, Any]) -> list[str]:
     if not out.get("soem_measured"):
         found.append(f"soem_measured = false ({out.get('soem_skip_reason')})")
     else:
+        if out.get("soem_cycle_via") != "cell":
+            found.append(f"soem_cycle_via = {out.get('soem_cycle_via')} (the motion process "
+                         f"could not run the EtherCAT bus: {out.get('soem_cell_error')})")
         checks.append(("soem_roundtrip_us_p99", out["soem_roundtrip_us_p99"], "<=",
                        ROUNDTRIP_TARGET_US))
         for bus in ("sim", "soem"):

@@ -4,7 +4,8 @@ As root the short run makes its veth pair, starts the virtual cell, measures the
 round trip and the four cycle windows (1 s each) and removes the pair again; the
 figures are numbers (their size is the benchmark's business, not this test's).
 Without root the same keys are null and the reason is given. The non-root path
-is also run in-process with the privilege check answering "not root"."""
+is also run in-process with the privilege check answering "not root", and the
+fallback for a motion process that cannot run the soem bus (a bare ticker loop)."""
 
 from __future__ import annotations
 
@@ -87,3 +88,31 @@ def test_without_root_the_keys_are_null_and_the_reason_is_a_missed_target(
         capsys.readouterr().err
     missed = bench_fieldbus.missed({**out, "sim_exchange_us_median": 10.0})
     assert missed == [f"soem_measured = false ({out['soem_skip_reason']})"]
+
+
+def test_the_ticker_fallback_measures_the_soem_bus_in_a_bare_loop(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """The figures ``soem_cycle_via = "ticker"`` stands for, on the bench's own veth pair
+    and virtual cell (which are gone afterwards)."""
+    if os.geteuid() != 0:
+        if os.environ.get("CI") == "true":
+            pytest.fail("CI=true, so this may not be skipped: it needs root (veth, raw sockets)")
+        pytest.skip("needs root (a veth pair, raw sockets)")
+    monkeypatch.syspath_prepend(str(BENCH.parent))
+    import fieldbus as bench_fieldbus
+
+    before = _ours()
+    with bench_fieldbus.veth_pair() as (master_if, cell_if):
+        assert _ours() - before == {master_if, cell_if}
+        with bench_fieldbus.virtual_cell(cell_if) as vc:
+            out = bench_fieldbus.ticker_window(0.002, 0.5, master_if, vc)
+    assert _ours() == before
+    assert out["soem_p2ms_cycles"] == out["soem_p2ms_cycles_expected"] == 250
+    assert out["soem_p2ms_frames_answered"] >= 250   # the enabling cycles come on top
+    assert _is_number(out["soem_p2ms_lateness_p99_us"]) and out["soem_p2ms_granted"] is False
+    assert bench_fieldbus.missed({
+        **bench_fieldbus.null_keys(""), **out, "soem_measured": True,
+        "soem_cycle_via": "ticker", "soem_cell_error": "ControllerLost: x",
+        "soem_roundtrip_us_p99": 1.0, "sim_exchange_us_median": 1.0,
+        **{f"{b}_p{p}ms_motion_errors": 0 for b in ("sim", "soem") for p in (2, 1)},
+    })[0].startswith("soem_cycle_via = ticker (the motion process could not run")

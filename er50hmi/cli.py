@@ -236,6 +236,9 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("file", metavar="FILE", help=f"program: {PROGRAM_RULE}")
     run.add_argument("--fast", action="store_true",
                      help="simulated time, as fast as the CPU allows (default: real time)")
+    run.add_argument("--reset", action="store_true",
+                     help="reset an error stop (drive faults, a lost bus) before powering on; "
+                          "without it a run refuses to start on a faulted cell")
     run.add_argument("--record", metavar="CSV", help="record every cycle to this CSV file")
     run.add_argument("--report", metavar="MD",
                      help="write the accuracy report (Markdown) and print its figures")
@@ -502,7 +505,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
     try:
         return run_program(str(path), plan, fast=args.fast, record=args.record,
-                           report_md=args.report, plot_png=args.plot).exit_code
+                           report_md=args.report, plot_png=args.plot,
+                           reset=args.reset).exit_code
     except ControllerLost as exc:   # the bus did not come up (EtherCAT): say why
         print(f"er50hmi run: {exc}; nothing was moved", file=sys.stderr)
         return 1

@@ -23,7 +23,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, TextIO
 
 from er50hmi.motion import commands as mc
-from er50hmi.motion.status import ReplyKind
+from er50hmi.motion.status import GroupState, ReplyKind
 from er50hmi.program.compiler import MAX_PROGRAM_BYTES, compile_program, program_size_message
 from er50hmi.program.diagnostics import Severity, plural
 from er50hmi.program.executor import Executor, RunState
@@ -47,7 +47,7 @@ class RunResult:
 
 def run_program(path: str, plan: CellPlan, *, fast: bool = False, record: str | None = None,
                 report_md: str | None = None, plot_png: str | None = None,
-                out: TextIO | None = None) -> RunResult:
+                out: TextIO | None = None, reset: bool = False) -> RunResult:
     """Run the program at ``path`` on the cell ``plan`` (from ``er50hmi.app.plan_cell``:
     the robot, the cell folder's tools and frames, the cycle period)."""
     stream = out if out is not None else sys.stdout
@@ -102,9 +102,21 @@ def run_program(path: str, plan: CellPlan, *, fast: bool = False, record: str | 
     # scheduling, this thread's heartbeat); on simulated time a thread in this process.
     transport = "thread" if fast else "process"
     with plan.cell(transport=transport, sim_time=fast, mode=mc.OperatingMode.AUTOMATIC) as cell:
+        if reset:
+            cell.keep_alive(0.1)     # the drives' states of the first cycles are in
+        st = cell.status()
+        if reset and (st.group_state is GroupState.ERROR_STOP or st.estop_latched):
+            # Asked for: what an operator's Reset does (never moves: the drives are off).
+            r = cell.call(mc.Reset(), 15.0)
+            if r.kind is not ReplyKind.DONE:
+                fail(f"er50hmi run: reset failed: {r.reason}; nothing was moved")
+                return RunResult(1, time.perf_counter() - t_wall, 0.0, None, r.reason)
+            say(f"reset: {st.error or 'the emergency stop latch'} cleared")
         r = cell.call(mc.Power(on=True), 10.0)
         if r.kind is not ReplyKind.DONE:
-            fail(f"er50hmi run: power on failed: {r.reason}")
+            hint = ("" if reset or "reset first" not in r.reason else
+                    " (er50hmi run --reset resets it first)")
+            fail(f"er50hmi run: power on failed: {r.reason}{hint}")
             return RunResult(1, time.perf_counter() - t_wall, 0.0, None, r.reason)
         if csv_path is not None:
             r = cell.call(mc.StartRecording(path=csv_path), 10.0)
@@ -183,7 +195,7 @@ def run_program(path: str, plan: CellPlan, *, fast: bool = False, record: str | 
                 fail(f"er50hmi run: cannot write {exc.filename or 'an output file'}: "
                     f"{exc.strerror or exc}")
                 code = code or 1
-            for line in accuracy_lines(report):
+            for line in accuracy_lines(report, simulated=plan.choice.bus == "sim"):
                 say(line)
     finally:
         if tmp is not None:
@@ -219,9 +231,10 @@ def _stop_on_path(ex: Executor) -> None:
     ex.wait(30.0)
 
 
-def accuracy_lines(report: Report) -> list[str]:
+def accuracy_lines(report: Report, simulated: bool = True) -> list[str]:
     """The report's figures for the terminal, each group under its heading."""
-    out = ["accuracy: taught points vs. where the simulated drives reached them"]
+    drives = "the simulated drives" if simulated else "the drives"
+    out = [f"accuracy: taught points vs. where {drives} reached them"]
     out += [f"  {p.name:>6} ({p.role}): error {p.error_mm:.6f} mm" for p in report.points]
     if not report.points:
         out.append("  (no taught point was reached)")

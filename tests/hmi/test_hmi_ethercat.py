@@ -9,12 +9,16 @@ from __future__ import annotations
 
 from PySide6.QtCore import Qt
 
+from tests.fieldbus.test_soem_vcell import _cell_dir
 from tests.hmi.conftest import make_hmi
 from tests.hmi.test_jog_joint import LEFT, press_until
 from tests.vcell.conftest import vcell, veth  # noqa: F401  (fixtures)
 
 
 def test_jog_io_and_the_estop_chain_over_ethercat(qtbot, tmp_path, vcell):  # noqa: F811
+    # The 150 ms lost-frame window the Python slave needs on a loaded test machine.
+    (tmp_path / "cell").mkdir()
+    _cell_dir(tmp_path / "cell", vcell.ifname)
     gen = make_hmi(qtbot, tmp_path, bus="soem", ifname=vcell.ifname)
     h = next(gen)
     try:

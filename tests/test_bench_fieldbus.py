@@ -21,6 +21,20 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 BENCH = ROOT / "bench" / "fieldbus.py"
 
+
+def _bench_module(monkeypatch: pytest.MonkeyPatch) -> Any:
+    """bench/fieldbus.py as a module of its own name (``fieldbus`` alone may already be
+    another module in the suite's process: tests/fieldbus)."""
+    import importlib.util
+
+    monkeypatch.syspath_prepend(str(BENCH.parent))     # its own imports of bench helpers
+    spec = importlib.util.spec_from_file_location("er50hmi_bench_fieldbus", BENCH)
+    assert spec is not None and spec.loader is not None
+    mod = importlib.util.module_from_spec(spec)
+    monkeypatch.setitem(sys.modules, "er50hmi_bench_fieldbus", mod)
+    spec.loader.exec_module(mod)
+    return mod
+
 CYCLE_KEYS = [f"{bus}_p{p}ms_{field}" for bus in ("sim", "soem") for p in (2, 1)
               for field in ("lateness_p99_us", "overruns", "lateness_p50_us",
                             "lateness_max_us", "exec_p99_us", "cycles", "motion_errors")]
@@ -73,8 +87,7 @@ def test_quick_run_prints_one_json_object_with_the_ethercat_figures() -> None:
 def test_without_root_the_keys_are_null_and_the_reason_is_a_missed_target(
         monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
     # bench/ is not a package: its modules are imported from the folder.
-    monkeypatch.syspath_prepend(str(BENCH.parent))
-    import fieldbus as bench_fieldbus
+    bench_fieldbus = _bench_module(monkeypatch)
 
     monkeypatch.setattr(os, "geteuid", lambda: 1000)
     before = _ours()
@@ -98,8 +111,7 @@ def test_the_ticker_fallback_measures_the_soem_bus_in_a_bare_loop(
         if os.environ.get("CI") == "true":
             pytest.fail("CI=true, so this may not be skipped: it needs root (veth, raw sockets)")
         pytest.skip("needs root (a veth pair, raw sockets)")
-    monkeypatch.syspath_prepend(str(BENCH.parent))
-    import fieldbus as bench_fieldbus
+    bench_fieldbus = _bench_module(monkeypatch)
 
     before = _ours()
     with bench_fieldbus.veth_pair() as (master_if, cell_if):

@@ -167,9 +167,11 @@ def targets(out: dict[str, object]) -> list[str]:
          "<=", COMPILE_ERRORS_TARGET_S),
         *((f"compile_{k}_s", float(out[f"compile_{k}_s"]), "<=",  # type: ignore[arg-type]
            HUGE_INPUT_TARGET_S) for k in HUGE_INPUTS),
-        ("paper_experiment_fast_wall_s",
-         float(out["paper_experiment_fast_wall_s"]), "<=", PAPER_FAST_TARGET_S),  # type: ignore[arg-type]
     ]
+    if "paper_experiment_fast_wall_s" in out:     # not measured with --quick
+        checks.append(("paper_experiment_fast_wall_s",
+                       float(out["paper_experiment_fast_wall_s"]),  # type: ignore[arg-type]
+                       "<=", PAPER_FAST_TARGET_S))
     missed = missed_targets(checks)
     if out.get("compile_10k_errors"):
         missed.append(f"compile_10k_errors = {out['compile_10k_errors']} (the 10,000-statement "
@@ -180,9 +182,13 @@ def targets(out: dict[str, object]) -> list[str]:
 def main() -> None:
     ap = argparse.ArgumentParser(description="Benchmarks of the program package.")
     ap.add_argument("--no-fail", action="store_true", help="exit 0 even when targets are missed")
-    ap.parse_args()
+    ap.add_argument("--quick", action="store_true",
+                    help="the compiler figures only (not the 20 s reference experiment)")
+    args = ap.parse_args()
     out: dict[str, object] = {}
     for bench in BENCHMARKS:
+        if args.quick and bench is bench_paper_experiment_fast:
+            continue
         out.update(bench())
     finish(out, targets(out))
 

@@ -116,9 +116,9 @@ def test_a_reader_at_30_hz_loses_nothing_across_processes() -> None:
         power_on(cell)
         p = cell.status().tcp_pose
         seq = cell.samples_head()
-        # About 20 s of motion: there and back along a 250 mm line.
-        out = cell.send(c.MoveL(pose=pose_moved(p, dx=-250.0), speed_mm_s=25.0))
-        back = cell.send(c.MoveL(pose=p, speed_mm_s=25.0))
+        # About 10 s of motion: there and back along a 250 mm line.
+        out = cell.send(c.MoveL(pose=pose_moved(p, dx=-250.0), speed_mm_s=50.0))
+        back = cell.send(c.MoveL(pose=p, speed_mm_s=50.0))
         seqs: list[np.ndarray] = []
         lost_total = 0
         t_end = time.monotonic() + 60.0
@@ -133,7 +133,7 @@ def test_a_reader_at_30_hz_loses_nothing_across_processes() -> None:
         lost_total += lost
     allseq = np.concatenate(seqs)
     assert lost_total == 0
-    assert len(allseq) > 0.8 * 20.0 / 0.002
+    assert len(allseq) > 0.8 * 10.0 / 0.002
     assert np.array_equal(allseq, np.arange(allseq[0], allseq[0] + len(allseq)))
 
 

@@ -41,8 +41,9 @@ def test_compile_10k_within_target() -> None:
 
 def test_bench_prints_one_json_object() -> None:
     # --no-fail: the verdict on a busy CI machine is not this test's business.
-    out = subprocess.run([sys.executable, str(BENCH), "--no-fail"], capture_output=True,
-                         text=True, check=True, timeout=180).stdout
+    # --quick: the reference experiment's run is tested through the README's commands.
+    out = subprocess.run([sys.executable, str(BENCH), "--no-fail", "--quick"],
+                         capture_output=True, text=True, check=True, timeout=180).stdout
     data = json.loads(out)
     assert data["compile_10k_target_s"] == 2.0
     assert data["compile_10k_errors_target_s"] == 2.0
@@ -52,6 +53,7 @@ def test_bench_prints_one_json_object() -> None:
                 "compile_line_1mb_garbage_s", "compile_line_1mb_name_s"):
         assert isinstance(data[key], float), key
     assert out.strip().count("\n") == 0
+    assert "paper_experiment_fast_wall_s" not in data
 
 
 def test_a_missed_target_is_named_and_exits_1() -> None:

@@ -194,6 +194,9 @@ def _parser() -> argparse.ArgumentParser:
                      help="language (default: the setting, else the system's)")
     hmi.add_argument("--page", choices=PAGES, default=None,
                      help="the page to open")
+    hmi.add_argument("--fullscreen", action="store_true",
+                     help="fill the screen, no window frame (a touch panel; leave with "
+                          "the window manager's close or Alt+F4)")
     hmi.add_argument("--screenshot", metavar="PNG", default=None,
                      help="open the window, let it settle, save it as PNG and exit "
                           "(starts a virtual X server when there is no display)")
@@ -291,6 +294,7 @@ def _parser() -> argparse.ArgumentParser:
     _programs_parsers(sub, common)
     _points_parsers(sub, common, PROGRAM_RULE)
     _frames_parsers(sub, common)
+    _backup_parsers(sub, common)
     return p
 
 
@@ -569,6 +573,8 @@ def _dispatch(argv: Sequence[str] | None) -> int:
         return _cmd_master(args)
     if command == "cell":
         return _cmd_cell(args)
+    if command in ("backup", "restore"):
+        return _cmd_backup(args)
     return _cmd_hmi(args)
 
 
@@ -689,6 +695,77 @@ def _cmd_master(args: argparse.Namespace) -> int:
     return 0
 
 
+def _backup_parsers(sub: Any, common: list[argparse.ArgumentParser]) -> None:
+    bak = sub.add_parser(
+        "backup", parents=common,
+        help="write the cell folder and the programs to one archive (.tar.gz)",
+        description="Back up the cell folder (frames, cell.toml, settings, users and their "
+                    ".bak copies) and the programs folder's programs to one .tar.gz with a "
+                    "manifest (robot model, sha256 of every file). The archive is written "
+                    "to a temp file and renamed: never half an archive (docs/cell-folder.md).")
+    bak.add_argument("file", metavar="FILE", help="the archive to write, e.g. cell1.tar.gz")
+    rst = sub.add_parser(
+        "restore", parents=common,
+        help="replace the cell folder's files and the programs by an archive's",
+        description="Restore an archive of 'er50hmi backup'. The whole archive is checked "
+                    "first (damaged, another robot model, unsafe members or too large: "
+                    "refused, nothing changes); the current state is kept as "
+                    "<cell folder>.pre-restore-<time>.tar.gz next to the cell folder. "
+                    "Restart er50hmi afterwards: the files are read when it starts.")
+    rst.add_argument("file", metavar="FILE", help="the archive to restore")
+    rst.add_argument("--yes", action="store_true",
+                     help="replace the current files without asking")
+
+
+def _cmd_backup(args: argparse.Namespace) -> int:
+    """backup FILE | restore FILE [--yes]."""
+    from pathlib import Path
+
+    from er50hmi.backup import BackupError, create_backup, restore_backup
+    from er50hmi.kinematics import RobotFileError, load_robot
+    from er50hmi.program.files import default_programs_dir
+
+    name = f"er50hmi {args.command}"
+    try:
+        robot = load_robot(args.robot)
+    except RobotFileError as exc:
+        print(f"{name}: {exc}", file=sys.stderr)
+        return 1
+    cell = _cell_folder(args.cell_dir)
+    programs = Path(args.dir) if args.dir else default_programs_dir()
+    try:
+        if args.command == "backup":
+            made = create_backup(cell, programs, args.file, robot)
+            print(f"wrote {made.path}: {len(made.files)} files of {cell} and {programs} "
+                  f"({made.robot})")
+            return 0
+        if not args.yes:
+            if not sys.stdin.isatty():
+                print(f"{name}: restoring replaces the files of {cell} and the programs in "
+                      f"{programs}; run again with --yes (no terminal to ask); nothing was "
+                      "restored", file=sys.stderr)
+                return 1
+            answer = input(f"Replace the files of {cell} and the programs in {programs} by "
+                           f"those of {args.file}? Type yes: ")
+            if answer.strip().lower() != "yes":
+                print(f"{name}: not confirmed; nothing was restored", file=sys.stderr)
+                return 1
+        done = restore_backup(args.file, cell, programs, robot)
+    except BackupError as exc:
+        print(f"{name}: {exc}", file=sys.stderr)
+        return 1
+    for what, members in (("changed", done.changed), ("added", done.added),
+                          ("removed", done.removed)):
+        for m in members:
+            print(f"{what}: {m}")
+    if not done.touched:
+        print(f"nothing changed: {cell} and {programs} already hold {args.file}")
+    if done.pre_restore is not None:
+        print(f"the state before is kept in {done.pre_restore}")
+    print("restart er50hmi: the files are read when it starts")
+    return 0
+
+
 def _cell_folder(cell_dir: str | None) -> Any:
     from er50hmi.cellfolder import CellFolder
 
@@ -728,6 +805,7 @@ def _cmd_hmi(args: argparse.Namespace) -> int:
             return 1
     return run(HmiOptions(choice=choice, programs_dir=args.dir, lang=args.lang or "",
                           page=args.page or "", screenshot=args.screenshot,
+                          fullscreen=args.fullscreen,
                           bus_from_command_line=args.bus is not None))
 
 

@@ -55,6 +55,7 @@ from er50hmi.hmi.filemanager import ProgramFiles
 from er50hmi.hmi.highlighter import ProgramHighlighter
 from er50hmi.hmi.i18n import reason_text
 from er50hmi.hmi.pages.base import Page
+from er50hmi.hmi.recovery import RecoveryKeeper
 from er50hmi.hmi.runpanel import ACTIVE_STATES, ProgramRunner, RunPanel
 from er50hmi.hmi.widgets import HoldButton, show_verdict
 from er50hmi.motion import commands as c
@@ -174,6 +175,7 @@ class ProgramPage(Page):
         self.retranslate()
         self._restore_splitters()
         self._restore_open()
+        self.recovery = RecoveryKeeper(self)   # autosave; offers the last session's leftovers
         self.refresh_controls()
 
     # ---- layout ------------------------------------------------------------------------
@@ -695,6 +697,7 @@ class ProgramPage(Page):
         return True
 
     def shutdown(self) -> None:
+        self.recovery.clean_exit()
         self._disk_timer.stop()
         self._compile_timer.stop()
         if self.runner.executor is not None and self.runner.active:

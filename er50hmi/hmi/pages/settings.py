@@ -42,6 +42,7 @@ from PySide6.QtWidgets import (
 )
 
 from er50hmi.hmi import i18n
+from er50hmi.hmi.backupbox import BackupBox
 from er50hmi.hmi.cellbus import BusBox, MasteringBox
 from er50hmi.hmi.context import AppContext
 from er50hmi.hmi.pages.base import Page
@@ -230,8 +231,9 @@ class SettingsPage(Page):
             self.cell_values[name] = val
             self.cell_form.addRow(label, val)
 
+        self.backup_box = BackupBox(ctx)
         for box in (self.language_box, self.programs_box, self.bus_box, self.mastering_box,
-                    self.cell_box):
+                    self.cell_box, self.backup_box):
             if box is not None:
                 left.addWidget(box)
         left.addStretch(1)

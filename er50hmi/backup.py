@@ -363,11 +363,12 @@ def restore_backup(archive: str | os.PathLike[str], cell_dir: str | os.PathLike[
     pre: Path | None = None
     if changed or removed:
         stamp = datetime.now(UTC).strftime("%Y%m%d-%H%M%S")
-        pre = cell.parent / f"{cell.name}{PRE_RESTORE_INFIX}{stamp}.tar.gz"
+        base = cell.resolve()   # "--cell-dir ." still puts it beside the folder
+        pre = base.parent / f"{base.name}{PRE_RESTORE_INFIX}{stamp}.tar.gz"
         n = 1
         while pre.exists():   # two restores in one second: never replace an older one
             n += 1
-            pre = cell.parent / f"{cell.name}{PRE_RESTORE_INFIX}{stamp}-{n}.tar.gz"
+            pre = base.parent / f"{base.name}{PRE_RESTORE_INFIX}{stamp}-{n}.tar.gz"
         try:
             create_backup(cell, programs, pre, robot)
         except BackupError as exc:

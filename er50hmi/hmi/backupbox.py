@@ -169,6 +169,7 @@ class BackupBox(QGroupBox):
         if not self._start():
             return
         cell, programs, robot = self.cell_dir, self.programs_dir, self.ctx.robot
+        self.ctx.settings.sync()   # hmi.ini as the window has it now
         self.result.setText(self.tr("Backing up to {0}…").format(path))
         self.ctx.controller.run_in_background(
             lambda: create_backup(cell, programs, path, robot), self._backed_up, self._failed)
@@ -178,6 +179,9 @@ class BackupBox(QGroupBox):
         if not self._start():
             return
         cell, programs, robot = self.cell_dir, self.programs_dir, self.ctx.robot
+        # hmi.ini is this window's QSettings file: what it has not written yet goes out
+        # first, and after the restore it reads the restored file (see _restored).
+        self.ctx.settings.sync()
         self.result.setText(self.tr("Restoring {0}…").format(path))
         self.ctx.controller.run_in_background(
             lambda: restore_backup(path, cell, programs, robot), self._restored, self._failed)
@@ -192,6 +196,7 @@ class BackupBox(QGroupBox):
         self._done(self.tr("Backed up {0} files to {1}.").format(len(res.files), res.path), res)
 
     def _restored(self, res: RestoreResult) -> None:
+        self.ctx.settings.sync()   # re-reads the restored hmi.ini (a changed file is reloaded)
         lines = [self.tr("Restored {0}.").format(res.archive)]
         for label, members in ((self.tr("changed"), res.changed), (self.tr("added"), res.added),
                                (self.tr("removed"), res.removed)):

@@ -31,6 +31,7 @@ def test_back_up_and_restore_from_the_settings_page(hmi: Hmi, tmp_path: Path) ->
     prog = hmi.programs / PROGRAM
     original = prog.read_text(encoding="utf-8")
     (hmi.cell_dir / "frames.toml").write_text("format = 1\n# end of frames.toml\n")
+    hmi.ctx.settings.setValue("backup_test/value", "in the backup")
     archive = tmp_path / "cell-backup.tar.gz"
     suggested: list[str] = []
     box.choose_backup_file = lambda s: suggested.append(s) or str(archive)
@@ -44,6 +45,7 @@ def test_back_up_and_restore_from_the_settings_page(hmi: Hmi, tmp_path: Path) ->
     assert "cell/frames.toml" in names
 
     prog.write_text("MoveJ home;\n", encoding="utf-8")
+    hmi.ctx.settings.setValue("backup_test/value", "after the backup")
     box.last_result = None
     box.choose_restore_file = lambda _start: str(archive)
     asked: list[str] = []
@@ -55,6 +57,8 @@ def test_back_up_and_restore_from_the_settings_page(hmi: Hmi, tmp_path: Path) ->
     shown = box.result.text()
     assert f"programs/{PROGRAM}" in shown and "Restart er50hmi" in shown
     assert "pre-restore" in shown
+    # The window's own settings (hmi.ini) are the restored ones, not overwritten by it.
+    assert hmi.ctx.settings.value("backup_test/value") == "in the backup"
 
     # A refused archive: the reason is shown and nothing changes.
     bad = tmp_path / "bad.tar.gz"

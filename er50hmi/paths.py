@@ -1,11 +1,13 @@
 """Where er50hmi finds its shipped files (robot files, forms, programs) and where the
 cell folder (what the user edits: tool and user frames, later settings) lives.
 
-The project is installed editable from its checkout, so the top-level
-``resources/``, ``ui/`` and ``programs/`` folders sit beside the package.
-``ER50HMI_ROOT`` overrides the location (packaging sets it). Shipped files are
-read-only resources; everything a user changes goes to the cell folder
-(:func:`default_cell_dir`, or ``--cell-dir``), never next to them.
+The shipped files live in the checkout's top-level ``resources/``, ``ui/`` and
+``programs/`` folders. An editable install finds them beside the package; a wheel
+carries the same three folders inside the package as ``er50hmi/shipped/``
+(pyproject.toml's package-dir mapping, docs/packaging.md), found there first.
+``ER50HMI_ROOT`` overrides both. Shipped files are read-only resources; everything a
+user changes goes to the cell folder (:func:`default_cell_dir`, or ``--cell-dir``),
+never next to them.
 """
 
 from __future__ import annotations
@@ -20,10 +22,14 @@ CELL_DIR_ENV = "ER50HMI_CELL_DIR"
 
 
 def project_root() -> Path:
+    """The folder holding ``resources/``, ``ui/`` and ``programs/``."""
     env = os.environ.get("ER50HMI_ROOT")
     if env:
         return Path(env)
-    return Path(__file__).resolve().parent.parent
+    package = Path(__file__).resolve().parent
+    # Only a built wheel has er50hmi/shipped/; the checkout keeps the folders at its top.
+    shipped = package / "shipped"
+    return shipped if shipped.is_dir() else package.parent
 
 
 def resources_dir() -> Path:
@@ -32,6 +38,11 @@ def resources_dir() -> Path:
 
 def default_robot_file() -> Path:
     return resources_dir() / "robots" / "er50.toml"
+
+
+def icon_file() -> Path:
+    """The application icon (window icon; packaging/ installs the same drawing)."""
+    return resources_dir() / "icons" / "er50hmi.svg"
 
 
 def example_programs_dir() -> Path:

@@ -32,6 +32,7 @@ class HmiOptions:
     lang: str = ""                 # "" = the setting, else the system's
     page: str = ""                 # "" = the last page
     screenshot: str | None = None  # save a PNG and exit
+    fullscreen: bool = False       # a touch panel in a kiosk session
     bus_from_command_line: bool = False
     transport: str = "process"
 
@@ -47,6 +48,7 @@ def build(opts: HmiOptions, connect: bool = False) -> tuple[Any, Any, Any]:
     ``connect``: start the motion process before building the window (it takes about a
     second to come up, in parallel with the window's construction)."""
     from PySide6.QtCore import QSettings
+    from PySide6.QtGui import QIcon
     from PySide6.QtWidgets import QApplication
 
     from er50hmi.cellfolder import CellFolder
@@ -54,12 +56,14 @@ def build(opts: HmiOptions, connect: bool = False) -> tuple[Any, Any, Any]:
     from er50hmi.hmi.context import AppContext, Hub
     from er50hmi.hmi.controller import CellController
     from er50hmi.hmi.mainwindow import MainWindow
-    from er50hmi.paths import ui_dir
+    from er50hmi.paths import icon_file, ui_dir
     from er50hmi.program.files import ProgramStore
 
     app = QApplication.instance() or QApplication(sys.argv[:1])
     app.setApplicationName("er50hmi")
     app.setOrganizationName("er50hmi")
+    app.setWindowIcon(QIcon(str(icon_file())))
+    app.setDesktopFileName("er50hmi")  # the launcher entry (packaging/er50hmi.desktop)
     qss = ui_dir() / "style.qss"
     if qss.is_file():
         app.setStyleSheet(qss.read_text(encoding="utf-8"))
@@ -95,7 +99,10 @@ def run(opts: HmiOptions) -> int:
         print(f"er50hmi: {exc}", file=sys.stderr)
         return 1
     app, window, ctx = build(opts, connect=True)
-    window.show()
+    if opts.fullscreen:
+        window.showFullScreen()
+    else:
+        window.show()
     if opts.screenshot:
         return _screenshot(app, window, ctx, opts.screenshot)
     return app.exec()

@@ -202,3 +202,33 @@ def test_backup_into_a_missing_folder_says_so(tmp_path: Path) -> None:
     cell, programs = _cell(tmp_path)
     with pytest.raises(BackupError, match="does not exist"):
         create_backup(cell, programs, tmp_path / "nope" / "b.tar.gz", ROBOT)
+
+
+def test_restore_onto_a_fresh_pc_creates_the_folders(tmp_path: Path) -> None:
+    cell, programs = _cell(tmp_path)
+    out = tmp_path / "backup.tar.gz"
+    create_backup(cell, programs, out, ROBOT)
+    new_cell, new_programs = tmp_path / "pc2-cell", tmp_path / "pc2-programs"
+    res = restore_backup(out, new_cell, new_programs, ROBOT)
+    assert res.pre_restore is None and not res.changed   # nothing was there to keep
+    assert (new_cell / "frames.toml").read_bytes() == (cell / "frames.toml").read_bytes()
+    assert (new_programs / "pick.txt").read_text() == "MoveJ home;\n"
+    with pytest.raises(BackupError, match="does not exist"):
+        restore_backup(out, tmp_path / "no" / "cell", new_programs, ROBOT)
+
+
+def test_two_restores_keep_two_pre_restore_archives(tmp_path: Path) -> None:
+    cell, programs = _cell(tmp_path)
+    out = tmp_path / "backup.tar.gz"
+    create_backup(cell, programs, out, ROBOT)
+    (cell / "frames.toml").write_text("first\n")
+    first = restore_backup(out, cell, programs, ROBOT).pre_restore
+    (cell / "frames.toml").write_text("second\n")
+    second = restore_backup(out, cell, programs, ROBOT).pre_restore
+    assert first is not None and second is not None and first != second
+    for archive, text in ((first, b"first\n"), (second, b"second\n")):
+        with tarfile.open(archive) as tar:
+            assert tar.extractfile("cell/frames.toml").read() == text  # type: ignore[union-attr]
+    # A restore of what is already there changes nothing and keeps no archive.
+    again = restore_backup(out, cell, programs, ROBOT)
+    assert not again.touched and again.pre_restore is None

@@ -104,7 +104,8 @@ class RestoreResult:
 
 # ---- what is backed up -------------------------------------------------------------
 def _is_cell_file(name: str) -> bool:
-    return (not name.startswith(".") and not name.endswith(".tmp")
+    # "*.lock": QSettings' lock file of hmi.ini, there only while it writes.
+    return (not name.startswith(".") and not name.endswith((".tmp", ".lock"))
             and not name.endswith(_ARCHIVE_SUFFIXES) and PRE_RESTORE_INFIX not in name)
 
 

@@ -27,6 +27,7 @@ def _cell(tmp_path: Path) -> tuple[Path, Path]:
     (cell / "cell.toml").write_text("bus = \"sim\"\n")
     (cell / "hmi.ini").write_text("[General]\nlanguage=en\n")
     (cell / ".frames.toml.lock").write_text("")       # not state: left out
+    (cell / "hmi.ini.lock").write_text("")            # QSettings' lock: left out
     (cell / "recovery").mkdir()                       # editor autosaves: left out
     (programs / "pick.txt").write_text("MoveJ home;\n")
     (programs / "notes.md").write_text("not a program\n")

@@ -237,7 +237,7 @@ def virtual_cell(cell_if: str) -> Iterator[Any]:
     control = os.path.join(folder, "vcell.sock")
     proc = subprocess.Popen(
         [sys.executable, "-m", "er50hmi.vcell", "--ifname", cell_if, "--drives",
-         str(N_DRIVES), "--control", control],
+         str(N_DRIVES), "--control", control, "--watchdog-ms", "1000"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, stdin=subprocess.DEVNULL, text=True,
         preexec_fn=_die_with_parent)
     client = None

@@ -114,8 +114,8 @@ def run_program(path: str, plan: CellPlan, *, fast: bool = False, record: str | 
             say(f"reset: {st.error or 'the emergency stop latch'} cleared")
         r = cell.call(mc.Power(on=True), 10.0)
         if r.kind is not ReplyKind.DONE:
-            hint = ("" if reset or "reset first" not in r.reason else
-                    " (er50hmi run --reset resets it first)")
+            hint = ("" if reset or not ("reset first" in r.reason or "fault" in r.reason)
+                    else " (er50hmi run --reset resets it first)")
             fail(f"er50hmi run: power on failed: {r.reason}{hint}")
             return RunResult(1, time.perf_counter() - t_wall, 0.0, None, r.reason)
         if csv_path is not None:

@@ -15,6 +15,8 @@ import signal
 import sys
 from collections.abc import Sequence
 
+from er50hmi.vcell.esc import DEFAULT_WATCHDOG_MS
+
 
 def _mask(text: str) -> int:
     try:
@@ -41,13 +43,17 @@ def main(argv: Sequence[str] | None = None, prog: str = "python -m er50hmi.vcell
     p.add_argument("--complete-access", action="store_true",
                    help="drives advertise SDO complete access (SOEM then reads the PDO "
                         "configuration that way)")
+    p.add_argument("--watchdog-ms", type=float, default=DEFAULT_WATCHDOG_MS, metavar="MS",
+                   help="the process-data watchdog the slaves power up with (default "
+                        f"{DEFAULT_WATCHDOG_MS:g} ms, 1..6500; a master may set another)")
     args = p.parse_args(argv)
 
     from er50hmi.vcell.server import CellServer, VirtualCell
     try:
         cell = VirtualCell(args.drives, dio=not args.no_dio,
                            emergencies=not args.no_emergencies,
-                           complete_access=args.complete_access, loopback=args.loopback)
+                           complete_access=args.complete_access, loopback=args.loopback,
+                           watchdog_ms=args.watchdog_ms)
         server = CellServer(cell, args.ifname, args.control)
     except (ValueError, OSError) as exc:
         print(f"vcell: {exc}", file=sys.stderr)

@@ -40,6 +40,8 @@ REG_PDI_CONTROL = 0x0140
 REG_WD_DIVIDER = 0x0400
 REG_WD_PDI = 0x0410
 REG_WD_SM = 0x0420
+# The sync-manager (process-data) watchdog a slave powers up with, as an ESC's default.
+DEFAULT_WATCHDOG_MS = 100.0
 REG_WD_STATUS = 0x0440
 REG_EEP_CONFIG = 0x0500
 REG_EEP_CONTROL = 0x0502
@@ -141,7 +143,10 @@ class Esc:
     """The register space and rules of one slave; ``position`` is 0-based on the segment."""
 
     def __init__(self, position: int, sii: SiiDescription, app: SlaveApp, *,
-                 has_dc: bool = True) -> None:
+                 has_dc: bool = True, watchdog_ms: float = DEFAULT_WATCHDOG_MS) -> None:
+        if not 1.0 <= watchdog_ms <= 6500.0:
+            raise ValueError(f"watchdog {watchdog_ms:g} ms: must be 1..6500 ms")
+        self.watchdog_ms = watchdog_ms
         self.position = position
         self.sii = sii
         self.eeprom = build_image(sii)
@@ -191,7 +196,8 @@ class Esc:
         _U16.pack_into(m, REG_PDI_CONTROL, 0x0005)
         _U16.pack_into(m, REG_WD_DIVIDER, 2498)      # 100 us units
         _U16.pack_into(m, REG_WD_PDI, 1000)
-        _U16.pack_into(m, REG_WD_SM, 1000)           # 100 ms
+        # The process-data watchdog at power-up (a master may write another).
+        _U16.pack_into(m, REG_WD_SM, round(self.watchdog_ms * 10))   # 100 us units
         _U16.pack_into(m, REG_WD_STATUS, 0x0001)
         _U16.pack_into(m, REG_EEP_CONTROL, EEP_READ8)
         self._set_al_status()

@@ -48,7 +48,7 @@ from er50hmi.vcell import frames as f
 from er50hmi.vcell import identity as ids
 from er50hmi.vcell.dio import DioApp, dio_sii
 from er50hmi.vcell.drive import DriveApp, drive_sii
-from er50hmi.vcell.esc import AL_SAFEOP, Esc
+from er50hmi.vcell.esc import AL_SAFEOP, DEFAULT_WATCHDOG_MS, Esc
 from er50hmi.vcell.segment import Segment
 
 ETH_P_ECAT = f.ETHERTYPE_ECAT
@@ -61,7 +61,7 @@ class VirtualCell:
 
     def __init__(self, n_drives: int = 6, *, dio: bool = True, robot: Any = None,
                  emergencies: bool = True, complete_access: bool = False,
-                 loopback: int = 0) -> None:
+                 loopback: int = 0, watchdog_ms: float = DEFAULT_WATCHDOG_MS) -> None:
         if isinstance(n_drives, bool) or not isinstance(n_drives, int) \
                 or not 0 <= n_drives <= MAX_N_DRIVES:
             raise ValueError(f"number of drives {n_drives!r} must be within 0..{MAX_N_DRIVES}")
@@ -76,7 +76,8 @@ class VirtualCell:
         for i in range(n_drives):
             app = DriveApp(drive_params(robot, i % N_AXES), axes[i % N_AXES],
                            emergencies=emergencies)
-            esc = Esc(i, drive_sii(complete_access=complete_access), app, has_dc=True)
+            esc = Esc(i, drive_sii(complete_access=complete_access), app, has_dc=True,
+                      watchdog_ms=watchdog_ms)
             app.attach(esc)
             self.drives.append(app)
             slaves.append(esc)
@@ -84,7 +85,7 @@ class VirtualCell:
         if dio:
             self.dio = DioApp()
             self.dio.set_loopback(loopback)
-            esc = Esc(n_drives, dio_sii(), self.dio, has_dc=False)
+            esc = Esc(n_drives, dio_sii(), self.dio, has_dc=False, watchdog_ms=watchdog_ms)
             self.dio.attach(esc)
             slaves.append(esc)
         self.segment = Segment(slaves)

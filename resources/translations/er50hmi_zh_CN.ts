@@ -2,6 +2,99 @@
 <!DOCTYPE TS>
 <TS version="2.1" language="zh_CN">
     <context>
+        <name>BackupBox</name>
+        <message>
+            <source>a backup or restore is running</source>
+            <translation>正在进行备份或恢复</translation>
+        </message>
+        <message>
+            <source>not while the robot moves: the cell's files may change</source>
+            <translation>机器人运动时不可操作：工作站文件可能会变化</translation>
+        </message>
+        <message>
+            <source>not while a program runs: stop it first</source>
+            <translation>程序运行时不可操作：请先停止程序</translation>
+        </message>
+        <message>
+            <source>Write the cell folder {0} and the programs in {1} to one archive</source>
+            <translation>将工作站文件夹 {0} 和 {1} 中的程序写入一个归档文件</translation>
+        </message>
+        <message>
+            <source>Replace the cell folder's files and the programs by an archive's (the state before is kept as a pre-restore archive next to the cell folder)</source>
+            <translation>用归档文件中的内容替换工作站文件夹的文件和程序（之前的状态保存为工作站文件夹旁的恢复前归档）</translation>
+        </message>
+        <message>
+            <source>Backup</source>
+            <translation>备份</translation>
+        </message>
+        <message>
+            <source>Back up…</source>
+            <translation>备份…</translation>
+        </message>
+        <message>
+            <source>Restore…</source>
+            <translation>恢复…</translation>
+        </message>
+        <message>
+            <source>Back up the cell</source>
+            <translation>备份工作站</translation>
+        </message>
+        <message>
+            <source>Restore the cell</source>
+            <translation>恢复工作站</translation>
+        </message>
+        <message>
+            <source>Restore</source>
+            <translation>恢复</translation>
+        </message>
+        <message>
+            <source>Replace the files of the cell folder {0} and the programs in {1} by those of {2}?
+The state now is kept as a pre-restore archive next to the cell folder. Save your open programs first: a restore changes them on disk.</source>
+            <translation>用 {2} 中的内容替换工作站文件夹 {0} 的文件和 {1} 中的程序？
+当前状态将保存为工作站文件夹旁的恢复前归档。请先保存打开的程序：恢复会改变磁盘上的程序。</translation>
+        </message>
+        <message>
+            <source>Backing up to {0}…</source>
+            <translation>正在备份到 {0}…</translation>
+        </message>
+        <message>
+            <source>Restoring {0}…</source>
+            <translation>正在恢复 {0}…</translation>
+        </message>
+        <message>
+            <source>Backed up {0} files to {1}.</source>
+            <translation>已将 {0} 个文件备份到 {1}。</translation>
+        </message>
+        <message>
+            <source>Restored {0}.</source>
+            <translation>已恢复 {0}。</translation>
+        </message>
+        <message>
+            <source>changed</source>
+            <translation>已更改</translation>
+        </message>
+        <message>
+            <source>added</source>
+            <translation>已添加</translation>
+        </message>
+        <message>
+            <source>removed</source>
+            <translation>已删除</translation>
+        </message>
+        <message>
+            <source>No file changed: the folders already hold that backup.</source>
+            <translation>没有文件变化：文件夹中已是该备份的内容。</translation>
+        </message>
+        <message>
+            <source>The state before is kept in {0}.</source>
+            <translation>之前的状态保存在 {0}。</translation>
+        </message>
+        <message>
+            <source>Restart er50hmi to apply them: the files are read when it starts.</source>
+            <translation>重启 er50hmi 以生效：文件在启动时读取。</translation>
+        </message>
+    </context>
+    <context>
         <name>Banner</name>
         <message>
             <source>Reconnect</source>
@@ -1510,6 +1603,39 @@ Replace it?</source>
         <message>
             <source>line {0}: %p %</source>
             <translation>第 {0} 行：%p %</translation>
+        </message>
+    </context>
+    <context>
+        <name>RecoveryKeeper</name>
+        <message>
+            <source>{0}, autosaved {1}</source>
+            <translation>{0}，自动保存于 {1}</translation>
+        </message>
+        <message>
+            <source>Recover unsaved programs</source>
+            <translation>恢复未保存的程序</translation>
+        </message>
+        <message>
+            <source>er50hmi did not close normally last time. The editor had unsaved changes of:
+{0}
+
+Restore them into the editor? They come back as unsaved changes; the program files stay as they are until you save. No: the autosaved texts are deleted.</source>
+            <translation>er50hmi 上次没有正常关闭。编辑器中以下程序有未保存的修改：
+{0}
+
+要将它们恢复到编辑器中吗？它们将作为未保存的修改恢复；在您保存之前程序文件保持不变。选择“否”：删除自动保存的文本。</translation>
+        </message>
+        <message>
+            <source>The autosaved texts were deleted.</source>
+            <translation>自动保存的文本已删除。</translation>
+        </message>
+        <message>
+            <source>Restored the unsaved changes of {0}: save to keep them.</source>
+            <translation>已恢复 {0} 的未保存修改：请保存以保留。</translation>
+        </message>
+        <message>
+            <source>cannot autosave {0} to {1}: {2}</source>
+            <translation>无法将 {0} 自动保存到 {1}：{2}</translation>
         </message>
     </context>
     <context>

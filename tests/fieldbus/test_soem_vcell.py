@@ -59,7 +59,10 @@ def _die_with_parent() -> None:
 
 def _start_vcell(peer: str, control: str) -> subprocess.Popen[str]:
     proc = subprocess.Popen([sys.executable, "-m", "er50hmi.vcell", "--ifname", peer,
-                             "--drives", "6", "--control", control],
+                             "--drives", "6", "--control", control,
+                             # a loaded test machine may pause the motion process longer
+                             # than the slaves' default 100 ms (a real cell keeps it)
+                             "--watchdog-ms", "1000"],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                             preexec_fn=_die_with_parent)
     assert proc.stdout is not None

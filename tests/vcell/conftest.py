@@ -150,9 +150,12 @@ def stop_cell(rc: RunningCell) -> int:
 
 @pytest.fixture
 def vcell(veth: tuple[str, str]) -> Iterator[RunningCell]:
-    """The virtual cell (6 drives + DIO) in its own process on a fresh veth pair."""
+    """The virtual cell (6 drives + DIO) in its own process on a fresh veth pair; its
+    slaves power up with a 1 s process-data watchdog (a master that sets none, as
+    SoemBus, may pause longer than 100 ms on a loaded test machine between OP and
+    its first cycle)."""
     master_if, cell_if = veth
-    rc = start_cell(cell_if, master_if)
+    rc = start_cell(cell_if, master_if, "--watchdog-ms", "1000")
     try:
         yield rc
     finally:

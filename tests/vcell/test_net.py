@@ -55,7 +55,8 @@ def test_bring_up_to_op_with_identities_and_working_counter(vcell: RunningCell) 
             assert s.name == ids.DRIVE_NAME
         assert (dio.man, dio.id, dio.rev) == (ids.VENDOR_ID, ids.DIO_PRODUCT_CODE,
                                               ids.DIO_REVISION)
-        assert m.slaves[0].get_watchdog("processdata") == pytest.approx(100.0)  # the default
+        # What the fixture's cell powers up with (--watchdog-ms 1000; the default is 100).
+        assert m.slaves[0].get_watchdog("processdata") == pytest.approx(1000.0)
         for s in m.slaves:
             set_watchdog(s, TEST_WATCHDOG_MS)
         assert m.slaves[6].get_watchdog("processdata") == pytest.approx(TEST_WATCHDOG_MS)

@@ -328,7 +328,7 @@ def _parse_slaves(ck: _Checker, value: object, base: CellConfig) -> tuple[SlaveS
         dc = ck.boolean(w + "dc", item.get("dc", is_drive))
         fe = ck.boolean(w + "following_error_pdo", item.get("following_error_pdo", is_drive))
         if None in (name, kind, dc, fe, *ids.values()) or len(ids) < 2:
-            # A placeholder keeps the positions of the slaves after it (the file is
+            # A stand-in entry keeps the positions of the slaves after it (the file is
             # refused anyway): one mistake gives one message.
             out.append(SlaveSpec(name or f"slave {n}", kind or "?", 0, 0))
             continue

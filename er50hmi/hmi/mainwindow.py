@@ -51,9 +51,9 @@ ESTOP_KEYS = (Qt.Key.Key_F12, Qt.Key.Key_Pause)
 VIEWS_LATEST_MS = 400
 
 
-def _placeholder(min_w: int, min_h: int) -> QWidget:
+def _empty_dock(min_w: int, min_h: int) -> QWidget:
     w = QWidget()
-    w.setObjectName("viewPlaceholder")
+    w.setObjectName("emptyDock")
     w.setMinimumSize(min_w, min_h)
     return w
 
@@ -188,16 +188,16 @@ class MainWindow(QMainWindow):
 
         # The 3D view and the plots (pyqtgraph, OpenGL: about half a second of imports
         # and scene building) are made right after the window's first frame, so that
-        # the window is there at once; until then their docks hold a placeholder.
+        # the window is there at once; until then their docks are empty, at the size they need.
         self.view3d: RobotView | None = None
         self.plots: PlotsPanel | None = None
         self.view_dock = QDockWidget()
         self.view_dock.setObjectName("view3dDock")
-        self.view_dock.setWidget(_placeholder(240, 240))
+        self.view_dock.setWidget(_empty_dock(240, 240))
         self.addDockWidget(Qt.DockWidgetArea.RightDockWidgetArea, self.view_dock)
         self.plots_dock = QDockWidget()
         self.plots_dock.setObjectName("plotsDock")
-        self.plots_dock.setWidget(_placeholder(300, 120))
+        self.plots_dock.setWidget(_empty_dock(300, 120))
         self.addDockWidget(Qt.DockWidgetArea.BottomDockWidgetArea, self.plots_dock)
         self._views_scheduled = False
 

@@ -117,6 +117,7 @@ class IoPage(Page):
         row.addWidget(self.outputs_box, 1)
 
         self._texts_for: tuple[int, int] | None = None
+        self._verdicts_for: tuple[Any, Any] | None = None
         ctl.status_changed.connect(self._on_status)
         ctl.connection_changed.connect(lambda _c: self._on_status(ctl.status))
         self.retranslate()
@@ -139,7 +140,7 @@ class IoPage(Page):
         for i, label in enumerate(self.in_roles):
             key = self.roles.get(i + 1)
             label.setText(self.tr("safety: {0}").format(role_names.get(key, key)) if key else "")
-        self._texts_for = None
+        self._texts_for = self._verdicts_for = None
         self._on_status(self.ctx.controller.status)
 
     def _force(self, channel: int) -> None:
@@ -167,9 +168,12 @@ class IoPage(Page):
                                                               on_text if on else off_text))
                 self.out_buttons[i].setText(self.tr("Switch off") if on else
                                             self.tr("Switch on"))
-        verdict = ctl.verdict(guards.can_set_output, False)
-        for b in self.out_buttons:
-            show_verdict(b, verdict)
-        sim_ok = ctl.verdict(lambda st: guards.OK)
-        for b in self.in_buttons:
-            show_verdict(b, sim_ok)
+        verdicts = (ctl.verdict(guards.can_set_output, False),
+                    ctl.verdict(lambda st: guards.OK))
+        # 32 buttons at the status rate: touched only when a verdict changes.
+        if verdicts != self._verdicts_for:
+            self._verdicts_for = verdicts
+            for b in self.out_buttons:
+                show_verdict(b, verdicts[0])
+            for b in self.in_buttons:
+                show_verdict(b, verdicts[1])

@@ -8,6 +8,7 @@ import time
 from pathlib import Path
 
 from tests.fieldbus.test_soem_vcell import VCell, _cell_dir, vcell  # noqa: F401
+from tests.vcell.conftest import veth  # noqa: F401  (the fixture vcell uses)
 
 
 def test_reset_after_a_lost_link_brings_the_bus_back_without_motion(

@@ -8,6 +8,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from tests.fieldbus.test_soem_vcell import VCell, _cell_dir, vcell  # noqa: F401
+from tests.vcell.conftest import veth  # noqa: F401  (the fixture vcell uses)
 
 
 def _wired(tmp_path: Path, ifname: str) -> str:

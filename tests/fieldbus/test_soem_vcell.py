@@ -1,5 +1,5 @@
 """The pysoem backend against the virtual EtherCAT cell (er50hmi.vcell, in its own process)
-over a veth pair made for the test (er50s<hex>a/b, always removed): bring-up to OP, the
+over a veth pair made for the test (tests/vcell/conftest.py's, always removed): bring-up to OP, the
 process data both ways, lost frames, identities, faults as text, the link lost and the
 bus re-initialised, and the whole controller (motion process) moving the virtual drives.
 
@@ -9,7 +9,6 @@ with CI=true, where a skip is a failure."""
 from __future__ import annotations
 
 import os
-import secrets
 import subprocess
 import sys
 import time
@@ -24,7 +23,7 @@ from er50hmi.fieldbus.bus import BusInputs, BusOutputs
 from er50hmi.fieldbus.soem import BusStartError, SoemBus
 from er50hmi.kinematics import load_robot
 from er50hmi.vcell.server import VCellClient
-from tests.fieldbus.test_soem_net import need_raw_network
+from tests.vcell.conftest import _die_with_parent, start_cell, stop_cell, veth  # noqa: F401
 
 ROBOT = load_robot()
 DT = 0.002
@@ -49,52 +48,17 @@ class VCell:
         self.proc.wait(10)
 
 
-def _die_with_parent() -> None:
-    """In the child: SIGTERM when the test process dies (no virtual cell left behind)."""
-    import ctypes
-    import signal
-
-    ctypes.CDLL(None).prctl(1, signal.SIGTERM)   # PR_SET_PDEATHSIG
-
-
-def _start_vcell(peer: str, control: str) -> subprocess.Popen[str]:
-    proc = subprocess.Popen([sys.executable, "-m", "er50hmi.vcell", "--ifname", peer,
-                             "--drives", "6", "--control", control,
-                             # a loaded test machine may pause the motion process longer
-                             # than the slaves' default 100 ms (a real cell keeps it)
-                             "--watchdog-ms", "1000"],
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                            preexec_fn=_die_with_parent)
-    assert proc.stdout is not None
-    line = proc.stdout.readline()
-    if not line.startswith("vcell ready"):
-        proc.kill()
-        raise AssertionError(f"the virtual cell did not start: {line}{proc.stdout.read()}")
-    return proc
-
-
 @pytest.fixture
-def vcell(tmp_path: Path) -> Iterator[VCell]:
-    need_raw_network()
-    tag = secrets.token_hex(3)
-    a, b = f"er50s{tag}a", f"er50s{tag}b"
-    subprocess.run(["ip", "link", "add", a, "type", "veth", "peer", "name", b], check=True)
-    proc = None
+def vcell(veth: tuple[str, str]) -> Iterator[VCell]:  # noqa: F811
+    """The virtual cell (6 drives + DIO) in its own process on the shared veth fixture;
+    its slaves power up with a 1 s process-data watchdog (a loaded test machine may pause
+    the motion process longer than the default 100 ms; a real cell keeps its own)."""
+    master_if, cell_if = veth
+    rc = start_cell(cell_if, master_if, "--drives", "6", "--watchdog-ms", "1000")
     try:
-        for name in (a, b):
-            subprocess.run(["ip", "link", "set", name, "up"], check=True)
-        control = str(tmp_path / "vcell.sock")
-        proc = _start_vcell(b, control)
-        yield VCell(a, control, proc)
+        yield VCell(master_if, rc.control_path, rc.proc)
     finally:
-        if proc is not None and proc.poll() is None:
-            proc.terminate()
-            try:
-                proc.wait(10)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait(5)
-        subprocess.run(["ip", "link", "del", a], check=False, capture_output=True)
+        stop_cell(rc)
 
 
 def _cell_dir(tmp_path: Path, ifname: str) -> str:
@@ -284,20 +248,14 @@ def test_mastering_makes_where_the_robot_stands_the_zero(vcell: VCell, tmp_path:
     assert max(abs(v) for v in st.joints_deg) < 0.001      # the marks are the zero now
 
 
-def test_er50hmi_vcell_serves_the_bus_and_stops_on_ctrl_c(tmp_path: Path) -> None:
+def test_er50hmi_vcell_serves_the_bus_and_stops_on_ctrl_c(veth: tuple[str, str]) -> None:  # noqa: F811
     import signal
 
-    need_raw_network()
-    tag = secrets.token_hex(3)
-    a, b = f"er50s{tag}a", f"er50s{tag}b"
-    subprocess.run(["ip", "link", "add", a, "type", "veth", "peer", "name", b], check=True)
-    proc = None
+    a, b = veth
+    proc = subprocess.Popen([sys.executable, "-m", "er50hmi", "vcell", "--ifname", b],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            preexec_fn=_die_with_parent)
     try:
-        for name in (a, b):
-            subprocess.run(["ip", "link", "set", name, "up"], check=True)
-        proc = subprocess.Popen([sys.executable, "-m", "er50hmi", "vcell", "--ifname", b],
-                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                                preexec_fn=_die_with_parent)
         assert proc.stdout is not None
         assert proc.stdout.readline().startswith("vcell ready: 7 slaves (6 drives, 1 DIO)")
         bus = _bus(a)
@@ -309,10 +267,9 @@ def test_er50hmi_vcell_serves_the_bus_and_stops_on_ctrl_c(tmp_path: Path) -> Non
         assert proc.wait(10) == 0
         assert "vcell stopped" in proc.stdout.read()
     finally:
-        if proc is not None and proc.poll() is None:
+        if proc.poll() is None:
             proc.kill()
             proc.wait(5)
-        subprocess.run(["ip", "link", "del", a], check=False, capture_output=True)
 
 
 def test_a_drive_fault_stops_the_group_and_reset_recovers(vcell: VCell,
